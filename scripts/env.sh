@@ -1,0 +1,31 @@
+# shellcheck shell=bash
+# Source this to get the HESA environment in the current shell:
+#   source scripts/env.sh            # Python environment + ROS 2 + the built workspace
+#   source scripts/env.sh --no-workspace
+# scripts/bootstrap.sh must have run once (it creates .venv, a link to the environment).
+_hesa_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+if [[ ! -e "$_hesa_root/.venv/bin/python" ]]; then
+  echo "HESA environment missing: run scripts/bootstrap.sh first" >&2
+  return 1 2>/dev/null || exit 1
+fi
+_hesa_env="$(cd "$_hesa_root/.venv" && pwd -P)"
+case $- in *u*) _hesa_nounset=1 ;; *) _hesa_nounset= ;; esac
+set +u  # ROS setup files read unset variables
+if [[ -f /opt/ros/jazzy/setup.bash && "${HESA_USE_WHEELS:-0}" != 1 ]]; then
+  # shellcheck disable=SC1091
+  source /opt/ros/jazzy/setup.bash
+fi
+export VIRTUAL_ENV="$_hesa_env"
+export PATH="$_hesa_env/bin:$PATH"
+# The ros-* wheels install ROS packages into the environment's prefix.
+export AMENT_PREFIX_PATH="$_hesa_env${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
+export CMAKE_PREFIX_PATH="$_hesa_env${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
+# Discovery stays on this host unless the user says otherwise (a live rig on the LAN).
+export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+export PYTHONUNBUFFERED=1
+if [[ "${1:-}" != --no-workspace && -f "$_hesa_root/install/local_setup.bash" ]]; then
+  # shellcheck disable=SC1091
+  source "$_hesa_root/install/local_setup.bash"
+fi
+[[ -n "$_hesa_nounset" ]] && set -u
+unset _hesa_root _hesa_env _hesa_nounset
