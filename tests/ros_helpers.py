@@ -1,0 +1,127 @@
+"""Helpers for tests that run real nodes in separate processes and talk to them over DDS."""
+
+import os
+import shutil
+import signal
+import subprocess
+import time
+
+from ament_index_python.packages import get_package_prefix
+
+_STARTED = []
+
+
+def node_command(package, executable, name=None, namespace='/hesa', params_file=None,
+                 ros_args=()):
+    """Command line of an installed node executable with its ROS arguments."""
+    exe = os.path.join(get_package_prefix(package), 'lib', package, executable)
+    cmd = [exe, '--ros-args', '-r', '__ns:=' + namespace]
+    if name:
+        cmd += ['-r', '__node:=' + name]
+    if params_file:
+        cmd += ['--params-file', str(params_file)]
+    return cmd + list(ros_args)
+
+
+def start_process(cmd, log_path=None):
+    """Start ``cmd`` in its own process group, output to ``log_path`` (or discarded)."""
+    out = open(log_path, 'wb') if log_path else subprocess.DEVNULL
+    proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                            start_new_session=True)
+    proc.log_path = log_path
+    _STARTED.append(proc)
+    return proc
+
+
+def stop_process(proc, sig=signal.SIGINT, grace_s=10.0):
+    """Signal the process group, wait, SIGKILL on timeout; return the exit code."""
+    if proc.poll() is None:
+        try:
+            os.killpg(proc.pid, sig)
+            os.killpg(proc.pid, signal.SIGCONT)  # a stopped process must run to exit
+        except ProcessLookupError:
+            pass
+        try:
+            proc.wait(timeout=grace_s)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    return proc.returncode
+
+
+def kill_all_started():
+    """Kill every process group these helpers started that is still alive."""
+    for proc in _STARTED:
+        if proc.poll() is None:
+            try:
+                os.killpg(proc.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            proc.wait()
+
+
+class NodeProcesses:
+    """The node processes of one test."""
+
+    def __init__(self):
+        self.procs = []
+
+    def start(self, package, executable, log_path=None, **kwargs):
+        proc = start_process(node_command(package, executable, **kwargs), log_path)
+        self.procs.append(proc)
+        return proc
+
+    def stop_all(self):
+        for proc in self.procs:
+            stop_process(proc)
+
+
+def wait_for_service(node, srv_type, name, timeout_s=30.0):
+    """Create a client and wait until the service is discovered; return the client."""
+    client = node.create_client(srv_type, name)
+    if not client.wait_for_service(timeout_sec=timeout_s):
+        raise AssertionError('service %s did not appear within %.0f s' % (name, timeout_s))
+    return client
+
+
+def call(executor, client, request, timeout_s=60.0):
+    """Call a service and spin until the answer arrives (AssertionError on timeout)."""
+    future = client.call_async(request)
+    deadline = time.monotonic() + timeout_s
+    while not future.done():
+        if time.monotonic() > deadline:
+            raise AssertionError('no answer from %s within %.0f s'
+                                 % (client.srv_name, timeout_s))
+        executor.spin_once(timeout_sec=0.05)
+    return future.result()
+
+
+def run_cli(*args, timeout_s=120.0):
+    """Run the ``hesa`` command-line client; return the CompletedProcess."""
+    if shutil.which('hesa') is None:
+        raise AssertionError('the hesa command is not on PATH: run the tests through '
+                             'scripts/test.sh (it bootstraps and sources the workspace)')
+    return subprocess.run(['hesa', *args], capture_output=True, text=True, timeout=timeout_s,
+                          stdin=subprocess.DEVNULL, check=False)
+
+
+class RosTestNode:
+    """An rclpy node in a private context, for talking to the nodes under test."""
+
+    def __init__(self, name='hesa_test_client'):
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.node import Node
+        self.context = Context()
+        rclpy.init(context=self.context,
+                   signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+        self.node = Node(name, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def close(self):
+        import rclpy
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
