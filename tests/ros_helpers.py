@@ -8,6 +8,8 @@ import time
 
 from ament_index_python.packages import get_package_prefix
 
+from hesa_bringup.client import DISCOVERY_SETTLE_S
+
 _STARTED = []
 
 
@@ -76,11 +78,12 @@ class NodeProcesses:
             stop_process(proc)
 
 
-def wait_for_service(node, srv_type, name, timeout_s=30.0):
+def wait_for_service(node, srv_type, name, timeout_s=120.0):
     """Create a client and wait until the service is discovered; return the client."""
     client = node.create_client(srv_type, name)
     if not client.wait_for_service(timeout_sec=timeout_s):
         raise AssertionError('service %s did not appear within %.0f s' % (name, timeout_s))
+    time.sleep(DISCOVERY_SETTLE_S)  # the server must match our reader too (see RosClient)
     return client
 
 

@@ -4,3 +4,10 @@
 /hesa/twin:
   ros__parameters:
     external_resistance_ohm: 20.0
+
+/hesa/optimizer:
+  ros__parameters:
+    # jobs (services and actions together) allowed at once; more are refused with a reason
+    max_concurrent_jobs: 2
+    # where k-fold memory pools go (one JSON file per run); default ~/.local/share/hesa-twin
+    # memory_pool_dir: /path/to/pools

@@ -1,11 +1,16 @@
-"""A short-lived ROS client for the command line: call a service, never hang."""
+"""A short-lived ROS client for the command line: services, actions, topics; never hangs."""
 
 import time
 
 import rclpy
+from rclpy.action import ActionClient
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+
+
+#: Time after a server is discovered before the first request (see RosClient._discover).
+DISCOVERY_SETTLE_S = 0.5
 
 
 class ClientError(RuntimeError):
@@ -47,20 +52,83 @@ class RosClient:
         """
         client = self.node.create_client(srv_type, name)
         try:
-            deadline = time.monotonic() + discovery_timeout_s
-            while not client.service_is_ready():
-                if time.monotonic() > deadline:
-                    raise ClientError('no node serves %s (waited %.0f s); is the graph running? '
-                                      'start it with: hesa launch' % (name, discovery_timeout_s))
-                self.spin_once(0.05)
-            future = client.call_async(request)
-            deadline = time.monotonic() + timeout_s
-            while not future.done():
-                if time.monotonic() > deadline:
-                    raise ClientError('%s did not answer within %.0f s' % (name, timeout_s))
-                if not client.service_is_ready():
-                    raise ClientError('the node serving %s went away during the call' % name)
-                self.spin_once(0.05)
-            return future.result()
+            self._discover(client.service_is_ready, name, discovery_timeout_s)
+            return self._wait(client.call_async(request), name, timeout_s,
+                              client.service_is_ready)
         finally:
             self.node.destroy_client(client)
+
+    def run_action(self, action_type, name, goal, feedback=None, timeout_s=3600.0,
+                   discovery_timeout_s=5.0):
+        """
+        Send ``goal`` to the action server ``name``; return (status, result).
+
+        ``feedback(msg)`` gets every feedback message. Ctrl-C (KeyboardInterrupt) cancels the
+        goal and waits for the server to report the cancelled result. Raises ClientError like
+        :meth:`call`, and when the goal is rejected.
+        """
+        client = ActionClient(self.node, action_type, name)
+        try:
+            self._discover(client.server_is_ready, name, discovery_timeout_s)
+            sent = client.send_goal_async(
+                goal, feedback_callback=None if feedback is None else
+                (lambda msg: feedback(msg.feedback)))
+            handle = self._wait(sent, name, 30.0, client.server_is_ready)
+            if not handle.accepted:
+                raise ClientError('%s rejected the goal' % name)
+            result = handle.get_result_async()
+            try:
+                done = self._wait(result, name, timeout_s, client.server_is_ready)
+            except KeyboardInterrupt:
+                self._wait(handle.cancel_goal_async(), name, 30.0, client.server_is_ready)
+                done = self._wait(result, name, 60.0, client.server_is_ready)
+            return done.status, done.result
+        finally:
+            client.destroy()
+
+    def _discover(self, server_ready, name, timeout_s):
+        """
+        Wait until the server is discovered, then let discovery settle.
+
+        DDS discovery is not symmetric: the client can see the server before the server has
+        matched the client's response reader, and a response sent then is dropped ("failed to
+        send response (timeout)"). Half a second after discovery both sides have matched.
+        """
+        deadline = time.monotonic() + timeout_s
+        while not server_ready():
+            if time.monotonic() > deadline:
+                raise ClientError('no node serves %s (waited %.0f s); is the graph running? '
+                                  'start it with: hesa launch' % (name, timeout_s))
+            self.spin_once(0.05)
+        settle = time.monotonic() + DISCOVERY_SETTLE_S
+        while time.monotonic() < settle:
+            self.spin_once(0.05)
+
+    def _wait(self, future, name, timeout_s, server_ready):
+        deadline = time.monotonic() + timeout_s
+        while not future.done():
+            if time.monotonic() > deadline:
+                raise ClientError('%s did not answer within %.0f s' % (name, timeout_s))
+            if not server_ready():
+                raise ClientError('the node serving %s went away during the call' % name)
+            self.spin_once(0.05)
+        return future.result()
+
+    def echo(self, msg_type, topic, qos, count, on_message, timeout_s=None):
+        """Call ``on_message`` for up to ``count`` messages (0 = until Ctrl-C or timeout)."""
+        received = []
+
+        def callback(msg):
+            received.append(msg)
+            on_message(msg)
+
+        sub = self.node.create_subscription(msg_type, topic, callback, qos)
+        deadline = None if timeout_s is None else time.monotonic() + timeout_s
+        try:
+            while not count or len(received) < count:
+                if deadline is not None and time.monotonic() > deadline:
+                    break
+                self.spin_once(0.1)
+        finally:
+            self.node.destroy_subscription(sub)
+        return len(received)

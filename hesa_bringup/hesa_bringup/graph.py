@@ -20,6 +20,7 @@ from ament_index_python.packages import get_package_prefix, get_package_share_di
 #: (package, executable, node name) of every node the graph starts, in start order.
 GRAPH_NODES = (
     ('hesa_twin_pkg', 'twin_node', 'twin'),
+    ('hesa_optimizer_pkg', 'optimizer_node', 'optimizer'),
 )
 NAMESPACE = '/hesa'
 

@@ -7,7 +7,7 @@ the same way everywhere: a :class:`RequestError` whose message names the bad fie
 
 import math
 
-from hesa_msgs.msg import Evaluation
+from hesa_msgs.msg import Design, Evaluation
 import numpy as np
 
 from .core.catalogue import DutyCycle, STUDY_DUTY_CYCLES
@@ -62,23 +62,40 @@ def duty_cycle_from_msg(msg):
     return cycle.label, cycle
 
 
-def evaluation_to_msg(result, i=0, j=0):
-    """Fill a ``hesa_msgs/Evaluation`` from entry (i, j) of a core ``BatchResult``."""
-    code = int(result.reason[i, j])
+def design_to_msg(row):
+    """Return a ``hesa_msgs/Design`` holding an (8,) SI design vector (all fields resolved)."""
+    return Design(**{name: float(row[i]) for i, name in enumerate(DESIGN_FIELDS)})
+
+
+def evaluation_from_metrics(metrics):
+    """Fill a ``hesa_msgs/Evaluation`` from a mapping of core metric names to scalars."""
+    code = int(metrics['reason'])
     return Evaluation(
-        valid=bool(result.valid[i, j]),
+        valid=bool(metrics['valid']),
         validity_code=code,
         validity_reason='' if code == Validity.OK else Validity.describe(code),
-        feasible=bool(result.feasible[i, j]),
-        eta_r=float(result.eta_r[i, j]),
-        eta_load=float(result.eta_load[i, j]),
-        mechanical_energy_j=float(result.e_mech_j[i, j]),
-        electrical_energy_j=float(result.e_ele_j[i, j]),
-        load_energy_j=float(result.e_load_j[i, j]),
-        mechanical_power_w=float(result.p_mech_mean_w[i, j]),
-        electrical_power_w=float(result.p_ele_mean_w[i, j]),
-        load_power_w=float(result.p_load_mean_w[i, j]),
-        peak_damping_ns_per_m=float(result.c_pk_ns_per_m[i, j]),
-        equivalent_damping_ns_per_m=float(result.c_eq_ns_per_m[i, j]),
-        peak_force_n=float(result.peak_force_n[i, j]),
+        feasible=bool(metrics['feasible']),
+        eta_r=float(metrics['eta_r']),
+        eta_load=float(metrics['eta_load']),
+        mechanical_energy_j=float(metrics['e_mech_j']),
+        electrical_energy_j=float(metrics['e_ele_j']),
+        load_energy_j=float(metrics['e_load_j']),
+        mechanical_power_w=float(metrics['p_mech_mean_w']),
+        electrical_power_w=float(metrics['p_ele_mean_w']),
+        load_power_w=float(metrics['p_load_mean_w']),
+        peak_damping_ns_per_m=float(metrics['c_pk_ns_per_m']),
+        equivalent_damping_ns_per_m=float(metrics['c_eq_ns_per_m']),
+        peak_force_n=float(metrics['peak_force_n']),
     )
+
+
+#: The core metric names an Evaluation is made of.
+EVALUATION_METRICS = ('reason', 'valid', 'feasible', 'eta_r', 'eta_load', 'e_mech_j', 'e_ele_j',
+                      'e_load_j', 'p_mech_mean_w', 'p_ele_mean_w', 'p_load_mean_w',
+                      'c_pk_ns_per_m', 'c_eq_ns_per_m', 'peak_force_n')
+
+
+def evaluation_to_msg(result, i=0, j=0):
+    """Fill a ``hesa_msgs/Evaluation`` from entry (i, j) of a core ``BatchResult``."""
+    return evaluation_from_metrics({name: getattr(result, name)[i, j]
+                                    for name in EVALUATION_METRICS})

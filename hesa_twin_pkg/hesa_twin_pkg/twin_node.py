@@ -3,21 +3,112 @@ The twin node: the HESA digital twin behind ROS interfaces.
 
 A thin adapter over :mod:`hesa_twin_pkg.core`. Every model constant of the core's
 ``TwinParameters`` is a ROS parameter of the same name (SI units, described from the defaults
-file, validated by the core when set), and the node serves:
+file, validated by the core when set), plus the publishing parameters below. The node serves:
 
 * ``~/evaluate_design`` (hesa_msgs/srv/EvaluateDesign): design + duty cycle -> metrics at
-  periodic steady state.
+  periodic steady state;
+* ``~/run_excitation`` (hesa_msgs/srv/RunExcitation): simulate a design under a duty cycle and
+  publish it, paced in simulated time (real time by default, faster on request), on
+  ``~/samples`` (hesa_msgs/msg/TwinSample: displacement, velocity, force, powers, dP_m, Q_m,
+  U_emf) and ``~/efficiency`` (hesa_msgs/msg/TwinEfficiency, one per completed period);
+* ``~/stop_excitation`` (std_srvs/srv/Trigger).
+
+QoS: ``~/samples`` reliable, volatile, keep last 1000 (a subscriber that keeps up loses
+nothing; a slow one loses the oldest); ``~/efficiency`` reliable, transient local, keep last 1
+(a late subscriber still gets the latest period's figures).
 """
 
-from hesa_msgs.srv import EvaluateDesign
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy.node import Node
+import math
+import threading
+import time
 
-from .conversions import design_from_msg, duty_cycle_from_msg, evaluation_to_msg, RequestError
+from hesa_msgs.msg import TwinEfficiency, TwinSample
+from hesa_msgs.srv import EvaluateDesign, RunExcitation
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_srvs.srv import Trigger
+
+from .conversions import design_from_msg, design_to_msg, duty_cycle_from_msg, \
+    evaluation_from_metrics, evaluation_to_msg, RequestError
 from .core.batch import evaluate
+from .core.catalogue import STUDY_DUTY_CYCLES
+from .core.design import design_row
+from .core.model import simulate_periodic
 from .core.parameters import load_parameters, parameter_sources, ParameterError
+from .core.physics import steps_per_period
 from .node_runner import run_node
+
+SAMPLES_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.VOLATILE)
+EFFICIENCY_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                            reliability=ReliabilityPolicy.RELIABLE,
+                            durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+#: Publishing parameters of the node (not model constants): name -> (default, low, high, text).
+PUBLISHING_PARAMETERS = {
+    'sample_rate_hz': (200.0, 1.0, 10000.0,
+                       'samples per simulated second on ~/samples [Hz]'),
+    'real_time_factor': (1.0, 0.01, 1000.0,
+                         'simulated seconds per wall-clock second of an excitation (1 = real '
+                         'time) unless the request gives its own'),
+    'publish_period_s': (0.02, 0.001, 1.0,
+                         'wall-clock period of the publishing timer [s]; each tick publishes '
+                         'every sample that is due'),
+}
+
+
+def publishing_grid(params, cycle, sample_rate_hz):
+    """
+    Return (simulation samples per period, stride) so that every published sample is a node.
+
+    The twin's own grid needs at least ``steps_per_period`` nodes and a multiple of 4 (stroke
+    reversals on nodes); the published rate takes every ``stride``-th node, so samples are the
+    simulation's values, not interpolations.
+    """
+    published = max(1, int(round(sample_rate_hz / cycle.frequency_hz)))
+    needed = steps_per_period(params, cycle.frequency_hz)
+    stride = max(1, math.ceil(needed / published))
+    while (stride * published) % 4:
+        stride += 1
+    return stride * published, stride
+
+
+class Excitation:
+    """A commanded excitation being published: one steady period, repeated."""
+
+    def __init__(self, series, stride, cycle_msg, design_msg, evaluation_msg, periods,
+                 real_time_factor, start_stamp_ns):
+        self.period_s = float(series.t_s[-1])
+        self.t = series.t_s[:-1:stride]
+        self.signals = {name: getattr(series, name)[:-1:stride]
+                        for name in ('z_m', 'v_m_per_s', 'f_d_n', 'p_ele_w', 'p_mech_w',
+                                     'dp_m_pa', 'q_m_m3_per_s', 'u_emf_v')}
+        self.cycle_msg = cycle_msg
+        self.design_msg = design_msg
+        self.evaluation_msg = evaluation_msg
+        self.periods = periods
+        self.real_time_factor = real_time_factor
+        self.start_wall = time.monotonic()
+        self.start_stamp_ns = start_stamp_ns
+        self.published = 0  # samples published so far
+
+    @property
+    def samples_per_period(self):
+        return len(self.t)
+
+    def due(self):
+        """Return the number of samples whose simulated time has come (capped at the end)."""
+        sim_t = (time.monotonic() - self.start_wall) * self.real_time_factor
+        due = int(math.floor(sim_t / self.period_s * self.samples_per_period)) + 1
+        if self.periods:
+            due = min(due, self.periods * self.samples_per_period)
+        return due
+
+    def finished(self):
+        return bool(self.periods) and self.published >= self.periods * self.samples_per_period
 
 
 def _ros_value(value):
@@ -40,17 +131,39 @@ class TwinNode(Node):
                                            entry.get('source', 'default'))
             self.declare_parameter(name, _ros_value(value),
                                    ParameterDescriptor(description=description))
+        for name, (default, low, high, text) in PUBLISHING_PARAMETERS.items():
+            self.declare_parameter(name, default, ParameterDescriptor(
+                description=text,
+                floating_point_range=[FloatingPointRange(from_value=low, to_value=high)]))
         self._params = self._parameters_from_ros({})
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        self._warm_up()
         self._service_group = ReentrantCallbackGroup()
         self.create_service(EvaluateDesign, '~/evaluate_design', self._evaluate_design,
                             callback_group=self._service_group)
+        self.create_service(RunExcitation, '~/run_excitation', self._run_excitation,
+                            callback_group=self._service_group)
+        self.create_service(Trigger, '~/stop_excitation', self._stop_excitation,
+                            callback_group=self._service_group)
+        self._samples = self.create_publisher(TwinSample, '~/samples', SAMPLES_QOS)
+        self._efficiency = self.create_publisher(TwinEfficiency, '~/efficiency', EFFICIENCY_QOS)
+        self._excitation = None
+        self._excitation_lock = threading.Lock()
+        self._timer = self.create_timer(self.get_parameter('publish_period_s').value,
+                                        self._publish_due,
+                                        callback_group=MutuallyExclusiveCallbackGroup())
         self.get_logger().info('twin ready: %s' % self.resolve_service_name('~/evaluate_design'))
+
+    def _warm_up(self):
+        """Load (or compile, on a fresh checkout) the twin's kernels before serving anyone."""
+        started = time.monotonic()
+        evaluate(self._params, design_row(self._params)[None, :], [STUDY_DUTY_CYCLES['C2']])
+        self.get_logger().info('twin kernels ready in %.1f s' % (time.monotonic() - started))
 
     def _parameters_from_ros(self, changes):
         """Build validated core parameters from the node's parameters plus ``changes``."""
         values = {name: self.get_parameter(name).value for name in load_parameters().as_dict()}
-        values.update(changes)
+        values.update((k, v) for k, v in changes.items() if k not in PUBLISHING_PARAMETERS)
         return load_parameters(**{k: tuple(v) if isinstance(v, list) else v
                                   for k, v in values.items()})
 
@@ -81,6 +194,100 @@ class TwinNode(Node):
         response.evaluation = evaluation_to_msg(result)
         response.message = 'evaluated on %s' % name
         return response
+
+    def _run_excitation(self, request, response):
+        params = self._params
+        try:
+            design = design_from_msg(request.design, params)
+            name, cycle = duty_cycle_from_msg(request.duty_cycle)
+            factor = float(request.real_time_factor)
+            if not math.isfinite(factor) or factor < 0.0:
+                raise RequestError('real_time_factor is %r: it must be finite and >= 0 '
+                                   '(0 = the node parameter)' % factor)
+        except RequestError as err:
+            response.error_code = RunExcitation.Response.INVALID_REQUEST
+            response.message = str(err)
+            return response
+        factor = factor or self.get_parameter('real_time_factor').value
+        samples, stride = publishing_grid(params, cycle,
+                                          self.get_parameter('sample_rate_hz').value)
+        try:
+            series = simulate_periodic(params, design, cycle, samples_per_period=samples)
+        except Exception as err:  # a request never kills the node
+            self.get_logger().error('run_excitation failed: %r' % err)
+            response.error_code = RunExcitation.Response.INTERNAL_ERROR
+            response.message = 'twin simulation failed: %s' % err
+            return response
+        evaluation = evaluation_from_metrics(series.metrics)
+        response.evaluation = evaluation
+        if not series.valid:
+            response.error_code = RunExcitation.Response.SUCCESS
+            response.message = 'design not valid on %s, nothing published: %s' % (
+                name, evaluation.validity_reason)
+            return response
+        excitation = Excitation(series, stride, _resolved_cycle(request.duty_cycle, cycle),
+                                design_to_msg(design), evaluation, int(request.periods), factor,
+                                self.get_clock().now().nanoseconds)
+        with self._excitation_lock:
+            self._excitation = excitation
+        response.error_code = RunExcitation.Response.SUCCESS
+        response.message = 'publishing %s on %s: %d samples per period, %s periods, %gx real ' \
+            'time' % (name, self.resolve_topic_name('~/samples'), excitation.samples_per_period,
+                      request.periods or 'unlimited', factor)
+        self.get_logger().info(response.message)
+        return response
+
+    def _stop_excitation(self, request, response):
+        with self._excitation_lock:
+            running, self._excitation = self._excitation, None
+        response.success = running is not None
+        response.message = 'excitation stopped' if running else 'no excitation was running'
+        return response
+
+    def _publish_due(self):
+        with self._excitation_lock:
+            ex = self._excitation
+        if ex is None:
+            return
+        n = ex.samples_per_period
+        for k in range(ex.published, ex.due()):
+            i = k % n
+            sample = TwinSample()
+            sample.header.stamp = self._stamp(ex, k * ex.period_s / n)
+            sample.header.frame_id = 'hesa_twin'
+            sig = ex.signals
+            sample.displacement_m = float(sig['z_m'][i])
+            sample.velocity_m_per_s = float(sig['v_m_per_s'][i])
+            sample.force_n = float(sig['f_d_n'][i])
+            sample.electrical_power_w = float(sig['p_ele_w'][i])
+            sample.mechanical_power_w = float(sig['p_mech_w'][i])
+            sample.pressure_difference_pa = float(sig['dp_m_pa'][i])
+            sample.motor_flow_m3_per_s = float(sig['q_m_m3_per_s'][i])
+            sample.emf_v = float(sig['u_emf_v'][i])
+            self._samples.publish(sample)
+            ex.published = k + 1
+            if i == n - 1:
+                period = k // n
+                self._efficiency.publish(TwinEfficiency(
+                    header=sample.header, period_index=period, duty_cycle=ex.cycle_msg,
+                    design=ex.design_msg, evaluation=ex.evaluation_msg))
+        if ex.finished():
+            with self._excitation_lock:
+                if self._excitation is ex:
+                    self._excitation = None
+
+    @staticmethod
+    def _stamp(ex, sim_t):
+        from builtin_interfaces.msg import Time
+        ns = ex.start_stamp_ns + int(round(sim_t * 1e9))
+        return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def _resolved_cycle(msg, cycle):
+    """Return the request's duty cycle with amplitude and frequency filled in."""
+    from hesa_msgs.msg import DutyCycle
+    return DutyCycle(name=msg.name, amplitude_m=cycle.amplitude_m,
+                     frequency_hz=cycle.frequency_hz)
 
 
 def main(args=None):

@@ -130,7 +130,8 @@ def test_killing_the_node_mid_call_gives_a_clear_error_within_the_timeout(tmp_pa
                          tmp_path / 'twin.log')
     try:
         with RosClient() as ros:
-            first = ros.call(EvaluateDesign, SERVICE, _request(), discovery_timeout_s=30.0)
+            first = ros.call(EvaluateDesign, SERVICE, _request(), timeout_s=60.0,
+                             discovery_timeout_s=60.0)
             assert first.error_code == EvaluateDesign.Response.SUCCESS
             # Freeze the node so the next call is certainly in flight, then kill it.
             twin.send_signal(signal.SIGSTOP)

@@ -1,0 +1,14 @@
+# What to optimize: shared by the Optimize service and action.
+#
+# method: 'hi_pso_improved' (default when empty: index-space swarm with restarts and a local
+# descent, docs/optimizer.md), 'hi_pso' (the study's update rule, eq. 16-17),
+# 'hi_pso_standard' (personal bests, constriction) or 'pso' (conventional PSO over the
+# continuous box).
+
+DutyCycle duty_cycle
+string method
+uint32 particles         # swarm size p; 0 = the method's default
+uint32 iterations        # swarm updates n; 0 = the method's default (or until the budget)
+uint32 budget            # unique twin evaluations allowed; 0 = no limit (iterations decide)
+int64 seed               # random seed; same seed, same result
+Design fixed             # the four variables not optimized (R_i, R_ex, P_H0, V_H0); 0 = defaults
