@@ -9,47 +9,18 @@ Test-session setup shared by every test.
   once more at session end, even when a test fails or times out.
 """
 
-import fcntl
 import os
-from pathlib import Path
-import tempfile
 
+from hesa_bringup.domain import isolate, LOCK_DIR
 import pytest
 
-_LOCK_DIR = Path(tempfile.gettempdir()) / 'hesa-ros-domains'
-#: Fast DDS derives its ports from the domain ID; 0..101 keep them below 32768 on Linux.
-_DOMAIN_IDS = range(1, 102)
-_domain_lock = None
-
-
-def _claim_domain_id():
-    """Lock and return the first free domain ID (the lock lives as long as this process)."""
-    global _domain_lock
-    _LOCK_DIR.mkdir(exist_ok=True)
-    start = os.getpid() % len(_DOMAIN_IDS)
-    for k in range(len(_DOMAIN_IDS)):
-        domain = _DOMAIN_IDS[(start + k) % len(_DOMAIN_IDS)]
-        handle = open(_LOCK_DIR / ('domain-%d.lock' % domain), 'w')
-        try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            handle.close()
-            continue
-        handle.write(str(os.getpid()))
-        handle.flush()
-        _domain_lock = handle
-        return domain
-    raise RuntimeError('no free ROS domain ID in %s' % _LOCK_DIR)
-
-
-os.environ['ROS_DOMAIN_ID'] = str(_claim_domain_id())
-os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+isolate()
 os.environ.setdefault('PYTHONUNBUFFERED', '1')
 
 
 def pytest_report_header(config):
     return 'ROS_DOMAIN_ID=%s (locked in %s), discovery %s' % (
-        os.environ['ROS_DOMAIN_ID'], _LOCK_DIR, os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'])
+        os.environ['ROS_DOMAIN_ID'], LOCK_DIR, os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'])
 
 
 def pytest_sessionfinish(session, exitstatus):

@@ -249,6 +249,52 @@ def cmd_echo(args):
     return EXIT_OK
 
 
+def _parameter_value(text):
+    """Convert a command-line value to a ParameterValue, typed as ROS reads YAML."""
+    import yaml
+    from rclpy.parameter import Parameter
+    value = yaml.safe_load(text)
+    return Parameter('value', value=value).to_parameter_msg().value
+
+
+def cmd_param(args):
+    from rcl_interfaces.msg import Parameter as ParameterMsg
+    from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters, \
+        SetParameters
+    from rclpy.parameter import parameter_value_to_python
+    node = args.node if args.node.startswith('/') else '/hesa/' + args.node
+    with RosClient() as ros:
+        if args.action == 'list':
+            response = ros.call(ListParameters, node + '/list_parameters',
+                                ListParameters.Request(), discovery_timeout_s=args.wait)
+            names = sorted(response.result.names)
+            described = ros.call(DescribeParameters, node + '/describe_parameters',
+                                 DescribeParameters.Request(names=names),
+                                 discovery_timeout_s=args.wait)
+            for d in described.descriptors:
+                print('%-40s %s' % (d.name, d.description))
+            return EXIT_OK
+        if args.action == 'get':
+            response = ros.call(GetParameters, node + '/get_parameters',
+                                GetParameters.Request(names=[args.name]),
+                                discovery_timeout_s=args.wait)
+            print(parameter_value_to_python(response.values[0]))
+            return EXIT_OK
+        if args.value is None:
+            print('hesa param set: give a value', file=sys.stderr)
+            return EXIT_REFUSED
+        request = SetParameters.Request(parameters=[ParameterMsg(
+            name=args.name, value=_parameter_value(args.value))])
+        response = ros.call(SetParameters, node + '/set_parameters', request,
+                            discovery_timeout_s=args.wait)
+    result = response.results[0]
+    if not result.successful:
+        print('refused: %s' % result.reason, file=sys.stderr)
+        return EXIT_REFUSED
+    print('set %s %s = %s' % (node, args.name, args.value))
+    return EXIT_OK
+
+
 def cmd_launch(args):
     from .graph import Graph, run_until_signal
     return run_until_signal(Graph(params_file=args.params_file))
@@ -339,6 +385,14 @@ def build_parser():
     p.add_argument('--timeout', type=float, default=None, help='stop after this many seconds')
     p.add_argument('--json', action='store_true', help='one JSON object per line')
     p.set_defaults(func=cmd_echo)
+
+    p = sub.add_parser('param', help="list, get or set a node's parameters")
+    p.add_argument('action', choices=('list', 'get', 'set'))
+    p.add_argument('node', help='twin, optimizer or a full node name')
+    p.add_argument('name', nargs='?', default='', help='parameter name')
+    p.add_argument('value', nargs='?', default=None, help='new value (YAML syntax)')
+    p.add_argument('--wait', type=float, default=5.0, help='wait for the node [s]')
+    p.set_defaults(func=cmd_param)
 
     p = sub.add_parser('launch', help='start the node graph (Ctrl-C stops it)')
     p.add_argument('--params-file', help='ROS parameter file (default: hesa_bringup config)')

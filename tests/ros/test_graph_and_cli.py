@@ -1,0 +1,101 @@
+"""The graph as users start it (hesa launch, parameter files) and the CLI against it."""
+
+import json
+import signal
+import subprocess
+import time
+
+from hesa_msgs.srv import EvaluateDesign, Optimize
+from hesa_twin_pkg.core.batch import evaluate
+from hesa_twin_pkg.core.catalogue import STUDY_DUTY_CYCLES
+from hesa_twin_pkg.core.design import design_row
+from hesa_twin_pkg.core.parameters import load_parameters
+import pytest
+from ros_helpers import run_cli, start_process, stop_process, wait_for_service
+
+
+@pytest.fixture
+def graph(tmp_path, ros_node):
+    """Start the whole graph the way users start it, from a parameter file."""
+    params = tmp_path / 'graph.yaml'
+    params.write_text(
+        '/hesa/twin:\n'
+        '  ros__parameters:\n'
+        '    external_resistance_ohm: 30.0\n'
+        '    sample_rate_hz: 50.0\n'
+        '/hesa/optimizer:\n'
+        '  ros__parameters:\n'
+        '    memory_pool_dir: %s\n' % (tmp_path / 'pools'))
+    proc = start_process(['hesa', 'launch', '--params-file', str(params)],
+                         tmp_path / 'launch.log')
+    wait_for_service(ros_node.node, EvaluateDesign, '/hesa/twin/evaluate_design')
+    wait_for_service(ros_node.node, Optimize, '/hesa/optimizer/optimize')
+    yield proc
+    stop_process(proc)
+
+
+def test_launch_loads_the_parameter_file_and_stops_cleanly_on_ctrl_c(graph, tmp_path):
+    done = run_cli('evaluate', '--cycle', 'C2', '--json')
+    assert done.returncode == 0, done.stderr
+    params = load_parameters(external_resistance_ohm=30.0)
+    direct = evaluate(params, design_row(params)[None, :], [STUDY_DUTY_CYCLES['C2']])
+    assert json.loads(done.stdout)['evaluation']['eta_r'] == pytest.approx(
+        float(direct.eta_r[0, 0]), rel=1e-12)
+    got = run_cli('param', 'get', 'twin', 'sample_rate_hz')
+    assert got.returncode == 0 and got.stdout.strip() == '50.0'
+
+    started = time.monotonic()
+    graph.send_signal(signal.SIGINT)
+    assert graph.wait(timeout=30) == 0
+    assert time.monotonic() - started < 30
+    log = (tmp_path / 'launch.log').read_text()
+    assert '[twin]' in log and '[optimizer]' in log
+    assert log.count('shutting down') == 2
+
+
+def test_parameters_out_of_range_are_refused_at_run_time_with_a_reason(graph):
+    refused = run_cli('param', 'set', 'twin', 'motor_mechanical_efficiency', '1.5')
+    assert refused.returncode == 3
+    assert 'motor_mechanical_efficiency' in refused.stderr
+    refused = run_cli('param', 'set', 'twin', 'sample_rate_hz', '-5.0')
+    assert refused.returncode == 3 and 'refused' in refused.stderr
+    refused = run_cli('param', 'set', 'optimizer', 'max_concurrent_jobs', '99')
+    assert refused.returncode == 3
+    accepted = run_cli('param', 'set', 'twin', 'external_resistance_ohm', '25.0')
+    assert accepted.returncode == 0, accepted.stderr
+    done = run_cli('evaluate', '--cycle', 'C3', '--json')
+    params = load_parameters(external_resistance_ohm=25.0)
+    direct = evaluate(params, design_row(params)[None, :], [STUDY_DUTY_CYCLES['C3']])
+    assert json.loads(done.stdout)['evaluation']['eta_r'] == pytest.approx(
+        float(direct.eta_r[0, 0]), rel=1e-12)
+    listed = run_cli('param', 'list', 'twin')
+    assert 'external_resistance_ohm' in listed.stdout and 'sample_rate_hz' in listed.stdout
+
+
+def test_cli_optimize_kfold_excite_and_echo(graph):
+    done = run_cli('optimize', '--cycle', 'C5', '--method', 'hi_pso', '--particles', '6',
+                   '--iterations', '3', '--seed', '1')
+    assert done.returncode == 0, done.stderr
+    assert 'best design: D' in done.stdout and 'eta_r' in done.stdout
+    done = run_cli('kfold', '--cycles', 'C5', 'C6', '--method', 'hi_pso', '--particles', '6',
+                   '--iterations', '3', '--json')
+    assert done.returncode == 0, done.stderr
+    answer = json.loads(done.stdout)
+    assert answer['result']['cycle_names'] == ['C5', 'C6']
+    assert len(answer['result']['cross_test_eta_r']) == 4
+    human = run_cli('kfold', '--cycles', 'C5', 'C6', '--method', 'hi_pso', '--particles', '6',
+                    '--iterations', '3')  # same goal: resumes the finished run
+    assert 'chosen global design' in human.stdout and 'k-fold cross test' in human.stdout
+
+    echo = subprocess.Popen(['hesa', 'echo', '/hesa/twin/samples', '--count', '5', '--json',
+                             '--timeout', '60'], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    time.sleep(2.0)
+    excite = run_cli('excite', '--cycle', 'C6', '--periods', '2', '--real-time-factor', '1')
+    assert excite.returncode == 0, excite.stderr
+    out, err = echo.communicate(timeout=90)
+    assert echo.returncode == 0, err
+    samples = [json.loads(line) for line in out.splitlines()]
+    assert len(samples) == 5 and all('force_n' in s for s in samples)
+    unknown = run_cli('echo', '/hesa/nothing')
+    assert unknown.returncode == 3 and '/hesa/twin/samples' in unknown.stderr

@@ -1,0 +1,43 @@
+"""The exhaustive sweep command and its Parquet table."""
+
+from hesa_twin_pkg.core.catalogue import learning_space_grid, STUDY_DUTY_CYCLES
+from hesa_twin_pkg.core.design import DESIGN_FIELDS
+from hesa_twin_pkg.core.sweep import main, optimum_table, robust_designs, run_sweep
+import numpy as np
+import pandas as pd
+
+
+def test_run_sweep_writes_a_pandas_table(params, tmp_path):
+    grid = learning_space_grid()[::211]
+    out = tmp_path / 'sweep.parquet'
+    df = run_sweep(params, ['C2', 'C5'], out, progress=False, designs=grid)
+    back = pd.read_parquet(out)
+    assert len(back) == len(df) == 2 * len(grid)
+    for col in DESIGN_FIELDS + ('cycle', 'eta_r', 'eta_load', 'e_mech_j', 'e_ele_j', 'e_load_j',
+                                'p_mech_mean_w', 'p_ele_mean_w', 'p_load_mean_w',
+                                'c_pk_ns_per_m', 'c_eq_ns_per_m', 'peak_force_n', 'feasible',
+                                'valid', 'reason', 'reason_name'):
+        assert col in back.columns, col
+    assert set(back['cycle']) == {'C2', 'C5'}
+    assert back['valid'].dtype == bool
+    assert np.isfinite(back.select_dtypes('number').to_numpy()).all()
+    tab = optimum_table(df)
+    assert list(tab['cycle']) == ['C2', 'C5']
+    for _, row in tab.iterrows():
+        sub = df[(df['cycle'] == row['cycle']) & df['feasible']]
+        assert row['eta_r'] == sub['eta_r'].max()
+        assert row['c_pk'] <= params.damping_bound_ns_per_m
+    best_mean, best_worst, n_all = robust_designs(df)
+    assert n_all > 0 and best_mean['mean_eta_r'].is_monotonic_decreasing
+    assert best_worst['min_eta_r'].is_monotonic_decreasing
+
+
+def test_sweep_command_prints_the_tables(tmp_path, capsys):
+    out = tmp_path / 's.parquet'
+    assert main(['--cycles', 'C5', 'C6', '--output', str(out), '--stride', '307',
+                 '--no-progress']) == 0
+    text = capsys.readouterr().out
+    assert 'feasible optimum' in text and 'best mean eta_r' in text
+    assert 'best worst-case eta_r' in text and 'mm' in text and 'cc/rev' in text
+    assert out.exists()
+    assert list(STUDY_DUTY_CYCLES)[4] in text
