@@ -42,8 +42,8 @@ def node_processes():
 @pytest.fixture
 def ros_node():
     """Provide an in-process client node (private rclpy context) for one test."""
-    from ros_helpers import RosTestNode
-    client = RosTestNode()
+    from hesa_bringup.client import RosClient
+    client = RosClient('hesa_test_client')
     try:
         yield client
     finally:

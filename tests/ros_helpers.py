@@ -106,25 +106,3 @@ def run_cli(*args, timeout_s=120.0):
                              'scripts/test.sh (it bootstraps and sources the workspace)')
     return subprocess.run(['hesa', *args], capture_output=True, text=True, timeout=timeout_s,
                           stdin=subprocess.DEVNULL, check=False)
-
-
-class RosTestNode:
-    """An rclpy node in a private context, for talking to the nodes under test."""
-
-    def __init__(self, name='hesa_test_client'):
-        import rclpy
-        from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
-        from rclpy.node import Node
-        self.context = Context()
-        rclpy.init(context=self.context,
-                   signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-        self.node = Node(name, context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-
-    def close(self):
-        import rclpy
-        self.executor.shutdown()
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)

@@ -18,18 +18,18 @@ class ClientError(RuntimeError):
 
 
 class RosClient:
-    """One node in a private context, created per command and closed after it."""
+    """One node and its executor in a private rclpy context, created per use, then closed."""
 
     def __init__(self, name='hesa_cli'):
         self._context = Context()
         rclpy.init(context=self._context, signal_handler_options=rclpy.signals.
                    SignalHandlerOptions.NO)
         self.node = Node(name, context=self._context, start_parameter_services=False)
-        self._executor = SingleThreadedExecutor(context=self._context)
-        self._executor.add_node(self.node)
+        self.executor = SingleThreadedExecutor(context=self._context)
+        self.executor.add_node(self.node)
 
     def close(self):
-        self._executor.shutdown()
+        self.executor.shutdown()
         self.node.destroy_node()
         rclpy.try_shutdown(context=self._context)
 
@@ -40,7 +40,7 @@ class RosClient:
         self.close()
 
     def spin_once(self, timeout_s):
-        self._executor.spin_once(timeout_sec=timeout_s)
+        self.executor.spin_once(timeout_sec=timeout_s)
 
     def call(self, srv_type, name, request, timeout_s=10.0, discovery_timeout_s=5.0):
         """
