@@ -6,6 +6,8 @@ import subprocess
 import time
 
 from hesa_msgs.srv import EvaluateDesign, Optimize
+from hesa_optimizer_pkg.core.kfold import kfold_learning
+from hesa_optimizer_pkg.jobs import make_evaluator
 from hesa_twin_pkg.core.batch import evaluate
 from hesa_twin_pkg.core.catalogue import STUDY_DUTY_CYCLES
 from hesa_twin_pkg.core.design import design_row
@@ -72,7 +74,7 @@ def test_parameters_out_of_range_are_refused_at_run_time_with_a_reason(graph):
     assert 'external_resistance_ohm' in listed.stdout and 'sample_rate_hz' in listed.stdout
 
 
-def test_cli_optimize_kfold_excite_and_echo(graph):
+def test_cli_optimize_kfold_excite_and_echo(graph, tmp_path):
     done = run_cli('optimize', '--cycle', 'C5', '--method', 'hi_pso', '--particles', '6',
                    '--iterations', '3', '--seed', '1')
     assert done.returncode == 0, done.stderr
@@ -82,7 +84,15 @@ def test_cli_optimize_kfold_excite_and_echo(graph):
     assert done.returncode == 0, done.stderr
     answer = json.loads(done.stdout)
     assert answer['result']['cycle_names'] == ['C5', 'C6']
-    assert len(answer['result']['cross_test_eta_r']) == 4
+    # the optimizer uses the packaged model constants (its twin_parameters_file is empty)
+    direct = kfold_learning(make_evaluator(load_parameters()), tmp_path / 'direct.json',
+                            cycles={n: STUDY_DUTY_CYCLES[n] for n in ('C5', 'C6')}, seed=0,
+                            variant='study',
+                            optimizer_options={'n_particles': 6, 'n_iterations': 3})
+    assert answer['result']['cross_test_eta_r'] == pytest.approx(
+        list(direct.cross_test.to_numpy().ravel()), rel=1e-12)
+    assert answer['result']['cycle_names'][answer['result']['chosen_group']] == \
+        direct.choice['group']
     human = run_cli('kfold', '--cycles', 'C5', 'C6', '--method', 'hi_pso', '--particles', '6',
                     '--iterations', '3')  # same goal: resumes the finished run
     assert 'chosen global design' in human.stdout and 'k-fold cross test' in human.stdout
