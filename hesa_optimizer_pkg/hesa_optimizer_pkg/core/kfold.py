@@ -1,0 +1,312 @@
+"""k-fold swarm learning (Fig. 3 of the study) with a persistent, resumable memory pool.
+
+For every group k (one per duty cycle C_k): learn X_k* on C_k with Hi-PSO, test
+it on all cycles (efficiency, damping c_pk and c_eq, peak force, the
+force-displacement loop), store the group in the memory pool.  After the last
+group, build the cross-test matrix (the study's Table V shape), the per-group
+statistics (Table VI shape) and the global choice (rule in :func:`global_choice`).
+
+The memory pool is one JSON file per run (format in docs/optimizer.md),
+rewritten atomically (temporary file + ``os.replace``) after every finished
+group, so a crash loses at most the group in progress.  Calling
+:func:`kfold_learning` again with the same path and the same run settings skips
+the finished groups; every group draws its randomness from its own child of
+``numpy.random.SeedSequence(seed)``, so a resumed run ends with exactly the
+result of an uninterrupted one.
+
+Progress: ``progress(group, iteration, n_evaluations, best_eta_r)`` after every
+optimizer iteration; returning ``False`` cancels: the group in progress is
+dropped, the pool keeps the finished groups and :class:`~.oracle.Cancelled` is
+raised.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import json
+import os
+from pathlib import Path
+import tempfile
+from typing import Callable, Dict, List, Mapping, Optional, Sequence
+
+import numpy as np
+import pandas as pd
+
+from .oracle import Cancelled, CountingOracle, CycleOracle, cycles_array
+from .pso import hi_pso
+
+POOL_FORMAT = 'hesa-kfold-memory-pool'
+POOL_VERSION = 1
+
+#: Metrics stored per test (design x cycle) in the pool.
+TEST_METRICS = ('eta_r', 'eta_load', 'e_mech_j', 'e_ele_j', 'e_load_j', 'p_mech_mean_w',
+                'p_ele_mean_w', 'p_load_mean_w', 'c_pk_ns_per_m', 'c_eq_ns_per_m',
+                'peak_force_n', 'feasible', 'valid', 'reason')
+
+KFoldProgress = Callable[[str, int, int, float], Optional[bool]]
+
+GLOBAL_CHOICE_RULE = (
+    'Among the six local optima, keep those valid on every cycle and feasible '
+    '(c_pk <= c+) on the most cycles (all six when any is); among them pick the highest '
+    'mean eta_r over its five testing cycles; ties (1e-9) go to the lower standard '
+    'deviation over the testing cycles, then to the lower largest c_pk, then to the '
+    'earlier group.')
+
+
+@dataclass
+class KFoldResult:
+    pool: dict                              # the memory pool (as stored)
+    path: Optional[Path]                    # where it is stored (None: not persisted)
+    computed_groups: List[str]              # groups learned by this call (others resumed)
+    cross_test: pd.DataFrame                # eta_r, rows: learner group, columns: test cycle
+    cross_test_c_pk: pd.DataFrame           # c_pk, same shape
+    statistics: pd.DataFrame                # one row per group (Table VI shape)
+    choice: Dict[str, object] = field(default_factory=dict)
+
+
+def _py(x):
+    """Plain-Python (JSON) value of a numpy scalar."""
+    x = np.asarray(x).item() if isinstance(x, (np.generic, np.ndarray)) else x
+    if isinstance(x, float) and not np.isfinite(x):
+        return None
+    return x
+
+
+def _cycle_dict(cycles: Mapping[str, object]) -> Dict[str, Dict[str, float]]:
+    arr = cycles_array(list(cycles.values()))
+    return {name: {'amplitude_m': float(a), 'frequency_hz': float(f)}
+            for name, (a, f) in zip(cycles, arr)}
+
+
+def _atomic_write_json(path: Path, data: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=path.name + '.', suffix='.tmp', dir=str(path.parent))
+    try:
+        with os.fdopen(fd, 'w') as fh:
+            json.dump(data, fh, indent=1, allow_nan=False)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.chmod(tmp, 0o644)            # mkstemp creates 0600; a pool is data users share
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def load_pool(path) -> dict:
+    """Read a memory pool (plain JSON; ``pandas.json_normalize`` flattens its groups)."""
+    with open(path) as fh:
+        pool = json.load(fh)
+    if pool.get('format') != POOL_FORMAT:
+        raise ValueError(f'{path} is not a {POOL_FORMAT} file')
+    return pool
+
+
+def pool_tests_frame(pool: dict) -> pd.DataFrame:
+    """One row per (learner group, test cycle) with every stored metric."""
+    rows = []
+    for g in pool['groups']:
+        for t in g['tests']:
+            row = {'group': g['group'], **{k: v for k, v in t.items()
+                                           if k != 'force_displacement'}}
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _run_settings(evaluator, cycles, seed, variant, budget, optimizer_options, loop_samples):
+    space = evaluator.space
+    settings = {
+        'seed': int(seed), 'method': 'hi-pso', 'variant': variant,
+        'budget': None if budget is None else int(budget),
+        'optimizer_options': {k: _py(v) for k, v in sorted((optimizer_options or {}).items())},
+        'cycles': _cycle_dict(cycles), 'space': space.describe(),
+        'damping_bound_ns_per_m': float(evaluator.damping_bound),
+        'loop_samples': int(loop_samples),
+        'evaluator': getattr(evaluator, 'identity', lambda: type(evaluator).__name__)(),
+    }
+    return json.loads(json.dumps(settings, allow_nan=False, default=str))
+
+
+def _learn_group(evaluator, cycles, names, k, seed_seq, variant, budget, optimizer_options,
+                 loop_samples, progress):
+    name = names[k]
+    space = evaluator.space
+    oracle = CountingOracle(CycleOracle(evaluator, cycles[name]), budget=budget)
+
+    def inner(iteration, n_eval, best):
+        if progress is None:
+            return True
+        return progress(name, iteration, n_eval, best)
+
+    result = hi_pso(oracle, variant=variant, rng=np.random.default_rng(seed_seq),
+                    progress=inner, **(optimizer_options or {}))
+    if result.stop_reason == 'cancelled':
+        raise Cancelled(f'k-fold cancelled in group {name}')
+    values = np.asarray(result.best_values, dtype=float)
+    all_cycles = cycles_array(list(cycles.values()))
+    metrics = evaluator.evaluate_values(values[None, :], all_cycles)
+    tests = []
+    for m, test_name in enumerate(names):
+        entry = {'cycle': test_name, 'role': 'learning' if m == k else 'testing',
+                 'amplitude_m': float(all_cycles[m, 0]), 'frequency_hz': float(all_cycles[m, 1])}
+        for key in TEST_METRICS:
+            entry[key] = _py(np.asarray(metrics[key])[0, m])
+        entry['feasible'] = bool(entry['feasible'])
+        entry['valid'] = bool(entry['valid'])
+        entry['reason'] = int(entry['reason'])
+        if loop_samples:
+            z, force = evaluator.force_displacement(values, all_cycles[m], samples=loop_samples)
+            entry['force_displacement'] = {'z_m': [float(v) for v in z],
+                                           'force_n': [float(v) for v in force]}
+        tests.append(entry)
+    return {
+        'group': name, 'index': k, 'learning_cycle': name,
+        'seed_spawn_key': [int(x) for x in seed_seq.spawn_key],
+        'design': space.design_dict(values),
+        'design_catalogue_units': space.to_catalogue_units(values),
+        'values': [float(v) for v in values],
+        'indices': [int(i) for i in result.best_indices],
+        'learning_eta_r': float(result.best_objective),
+        'learning_violation': _py(result.best_violation),
+        'learning_feasible': bool(result.best_feasible),
+        'n_evaluations': int(result.n_evaluations), 'n_requests': int(result.n_requests),
+        'n_iterations': int(result.n_iterations), 'stop_reason': result.stop_reason,
+        'history': [{'iteration': h.iteration, 'phase': h.phase,
+                     'n_evaluations': h.n_evaluations, 'best_eta_r': _py(h.best_objective),
+                     'best_violation': _py(h.best_violation), 'best_values': h.best_values}
+                    for h in result.history],
+        'tests': tests,
+    }
+
+
+def kfold_learning(evaluator, pool_path=None, *, cycles: Optional[Mapping[str, object]] = None,
+                   seed: int = 0, variant: str = 'study', budget: Optional[int] = None,
+                   optimizer_options: Optional[Mapping[str, object]] = None,
+                   loop_samples: int = 200, resume: bool = True,
+                   progress: Optional[KFoldProgress] = None) -> KFoldResult:
+    """
+    Run (or resume) k-fold swarm learning and return its tables and global choice.
+
+    evaluator: a :class:`~.oracle.TwinEvaluator` (or any evaluator with the same
+    interface).  pool_path: the memory-pool JSON file of this run (None: keep in
+    memory only).  cycles: ordered ``name -> DutyCycle``; default the study's
+    C1..C6.  variant/budget/optimizer_options: passed to :func:`~.pso.hi_pso`
+    for every group (budget in unique evaluations, None = ``n_iterations``).
+    loop_samples: points per stored force-displacement loop (0: none).
+    resume: skip groups already in an existing pool with the same settings
+    (False: start the file afresh).
+    """
+    if cycles is None:
+        from hesa_twin_pkg.core.catalogue import STUDY_DUTY_CYCLES
+        cycles = STUDY_DUTY_CYCLES
+    cycles = dict(cycles)
+    names = list(cycles)
+    settings = _run_settings(evaluator, cycles, seed, variant, budget, optimizer_options,
+                             loop_samples)
+    path = None if pool_path is None else Path(pool_path)
+    pool = None
+    if path is not None and resume and path.exists():
+        pool = load_pool(path)
+        if pool.get('run') != settings:
+            raise ValueError(f'{path} holds a run with other settings; use another path or '
+                             'resume=False')
+    if pool is None:
+        pool = {'format': POOL_FORMAT, 'version': POOL_VERSION, 'run': settings,
+                'groups': [], 'complete': False, 'summary': None}
+        if path is not None:
+            _atomic_write_json(path, pool)
+    done = {g['group'] for g in pool['groups']}
+    seeds = np.random.SeedSequence(int(seed)).spawn(len(names))
+    computed = []
+    for k, name in enumerate(names):
+        if name in done:
+            continue
+        group = _learn_group(evaluator, cycles, names, k, seeds[k], variant, budget,
+                             optimizer_options, loop_samples, progress)
+        pool['groups'].append(group)
+        pool['groups'].sort(key=lambda g: g['index'])
+        computed.append(name)
+        if path is not None:
+            _atomic_write_json(path, pool)
+    tables = summarize(pool)
+    pool['complete'] = True
+    pool['summary'] = {
+        'cross_test_eta_r': tables['cross_test'].to_dict(orient='index'),
+        'statistics': tables['statistics'].reset_index().to_dict(orient='records'),
+        'choice': tables['choice'],
+    }
+    pool = json.loads(json.dumps(pool, allow_nan=False))
+    if path is not None:
+        _atomic_write_json(path, pool)
+    return KFoldResult(pool=pool, path=path, computed_groups=computed,
+                       cross_test=tables['cross_test'], cross_test_c_pk=tables['cross_test_c_pk'],
+                       statistics=tables['statistics'], choice=tables['choice'])
+
+
+def summarize(pool: dict) -> dict:
+    """Cross-test matrices, per-group statistics and the global choice of a pool."""
+    tests = pool_tests_frame(pool)
+    order = list(pool['run']['cycles'])
+    groups = [g['group'] for g in pool['groups']]
+    cross = tests.pivot(index='group', columns='cycle', values='eta_r').reindex(
+        index=groups, columns=order)
+    cross_c = tests.pivot(index='group', columns='cycle', values='c_pk_ns_per_m').reindex(
+        index=groups, columns=order)
+    bound = float(pool['run']['damping_bound_ns_per_m'])
+    rows = []
+    for g in pool['groups']:
+        t = pd.DataFrame(g['tests'])
+        testing = t[t['role'] == 'testing']
+        rows.append({
+            'group': g['group'],
+            **g['design_catalogue_units'],
+            'learning_eta_r': float(t.loc[t['role'] == 'learning', 'eta_r'].iloc[0]),
+            'testing_mean_eta_r': float(testing['eta_r'].mean()),
+            'testing_std_eta_r': float(testing['eta_r'].std(ddof=1)) if len(testing) > 1
+            else 0.0,
+            'testing_min_eta_r': float(testing['eta_r'].min()),
+            'all_mean_eta_r': float(t['eta_r'].mean()),
+            'max_c_pk_ns_per_m': float(t['c_pk_ns_per_m'].max()),
+            'max_c_eq_ns_per_m': float(t['c_eq_ns_per_m'].max()),
+            'n_feasible_cycles': int(t['feasible'].sum()),
+            'n_valid_cycles': int(t['valid'].sum()),
+        })
+    stats = pd.DataFrame(rows).set_index('group')
+    return {'cross_test': cross, 'cross_test_c_pk': cross_c, 'statistics': stats,
+            'choice': global_choice(stats, pool, bound)}
+
+
+def global_choice(stats: pd.DataFrame, pool: dict, bound: float) -> dict:
+    """Choose the global design by :data:`GLOBAL_CHOICE_RULE`."""
+    n_cycles = len(pool['run']['cycles'])
+    cand = stats[stats['n_valid_cycles'] == n_cycles]
+    if cand.empty:
+        cand = stats
+    cand = cand[cand['n_feasible_cycles'] == cand['n_feasible_cycles'].max()]
+    best_mean = cand['testing_mean_eta_r'].max()
+    cand = cand[cand['testing_mean_eta_r'] >= best_mean - 1e-9]
+    cand = cand.sort_values(['testing_std_eta_r', 'max_c_pk_ns_per_m'], kind='stable')
+    name = str(cand.index[0])
+    group = next(g for g in pool['groups'] if g['group'] == name)
+    row = stats.loc[name]
+    return {
+        'group': name, 'design': group['design'],
+        'design_catalogue_units': group['design_catalogue_units'],
+        'testing_mean_eta_r': float(row['testing_mean_eta_r']),
+        'testing_std_eta_r': float(row['testing_std_eta_r']),
+        'all_mean_eta_r': float(row['all_mean_eta_r']),
+        'n_feasible_cycles': int(row['n_feasible_cycles']),
+        'damping_bound_ns_per_m': bound, 'rule': GLOBAL_CHOICE_RULE,
+    }
+
+
+def direct_cross_test(evaluator, pool: dict, names: Optional[Sequence[str]] = None):
+    """Re-evaluate the stored designs on the stored cycles (for verification)."""
+    cycles = pool['run']['cycles']
+    names = list(cycles) if names is None else list(names)
+    arr = np.array([[cycles[n]['amplitude_m'], cycles[n]['frequency_hz']] for n in names])
+    values = np.array([g['values'] for g in pool['groups']])
+    metrics = evaluator.evaluate_values(values, arr)
+    return pd.DataFrame(np.asarray(metrics['eta_r'], dtype=float),
+                        index=[g['group'] for g in pool['groups']], columns=names)

@@ -1,0 +1,108 @@
+import json
+
+from hesa_optimizer_pkg.core import kfold as K
+from hesa_optimizer_pkg.core.oracle import Cancelled
+import numpy as np
+from optimizer_synthetic import SYNTH_CYCLES, SyntheticEvaluator
+import pandas as pd
+import pytest
+
+
+OPTIONS = {'n_particles': 10, 'n_iterations': 12}
+
+
+class Crash(RuntimeError):
+    pass
+
+
+def learned_cycles(ev):
+    """Cycles the evaluator was asked to learn on (single-cycle optimizer batches)."""
+    return sorted({c[0] for n, c in ev.calls if len(c) == 1})
+
+
+def run(path, ev=None, **kw):
+    ev = ev or SyntheticEvaluator()
+    res = K.kfold_learning(ev, path, cycles=SYNTH_CYCLES, seed=7, optimizer_options=OPTIONS,
+                           loop_samples=16, **kw)
+    return ev, res
+
+
+def strip(pool):
+    return json.dumps(pool, sort_keys=True)
+
+
+def test_resume_after_crash_computes_only_missing_groups(tmp_path):
+    _, full = run(tmp_path / 'full.json')
+
+    def crash_in_c4(group, iteration, n_eval, best):
+        if group == 'C4':
+            raise Crash('killed')
+
+    path = tmp_path / 'run.json'
+    with pytest.raises(Crash):
+        run(path, progress=crash_in_c4)
+    saved = K.load_pool(path)
+    assert [g['group'] for g in saved['groups']] == ['C1', 'C2', 'C3']
+    assert not saved['complete']
+
+    ev2, resumed = run(path)
+    assert resumed.computed_groups == ['C4', 'C5', 'C6']
+    assert learned_cycles(ev2) == sorted(SYNTH_CYCLES[c] for c in ('C4', 'C5', 'C6'))
+    assert strip(resumed.pool) == strip(full.pool)
+    assert resumed.choice == full.choice
+    pd.testing.assert_frame_equal(resumed.cross_test, full.cross_test)
+    # a finished run resumes to the same result without any work
+    ev3, again = run(path)
+    assert again.computed_groups == [] and ev3.calls == []
+
+
+def test_cross_test_matrix_equals_direct_evaluation(tmp_path):
+    ev, res = run(tmp_path / 'p.json')
+    direct = K.direct_cross_test(SyntheticEvaluator(), res.pool)
+    assert res.cross_test.shape == (6, 6)
+    np.testing.assert_array_equal(res.cross_test.to_numpy(), direct.to_numpy())
+    for g in res.pool['groups']:
+        values = np.array([g['values']])
+        for t in g['tests']:
+            m = SyntheticEvaluator().evaluate_values(values, [(t['amplitude_m'],
+                                                               t['frequency_hz'])])
+            assert t['eta_r'] == m['eta_r'][0, 0]
+            assert t['c_pk_ns_per_m'] == m['c_pk_ns_per_m'][0, 0]
+            assert len(t['force_displacement']['z_m']) == 16
+
+
+def test_pool_readable_without_project(tmp_path):
+    path = tmp_path / 'pool.json'
+    _, res = run(path)
+    raw = json.loads(path.read_text())
+    assert raw['format'] == K.POOL_FORMAT and raw['complete']
+    flat = pd.json_normalize(raw['groups'], record_path='tests', meta=['group'])
+    assert len(flat) == 36 and {'eta_r', 'c_pk_ns_per_m', 'cycle', 'group'} <= set(flat)
+    stats = res.statistics
+    assert list(stats.index) == list(SYNTH_CYCLES)
+    assert {'testing_mean_eta_r', 'testing_std_eta_r', 'n_feasible_cycles'} <= set(stats)
+    choice = res.choice
+    assert choice['group'] in SYNTH_CYCLES and choice['rule'] == K.GLOBAL_CHOICE_RULE
+    best = stats[stats['n_feasible_cycles'] == stats['n_feasible_cycles'].max()]
+    assert choice['testing_mean_eta_r'] == best['testing_mean_eta_r'].max()
+
+
+def test_settings_mismatch_and_cancel(tmp_path):
+    path = tmp_path / 'p.json'
+    run(path)
+    with pytest.raises(ValueError):
+        K.kfold_learning(SyntheticEvaluator(), path, cycles=SYNTH_CYCLES, seed=8,
+                         optimizer_options=OPTIONS, loop_samples=16)
+
+    path2 = tmp_path / 'c.json'
+    with pytest.raises(Cancelled):
+        run(path2, progress=lambda g, i, n, b: g != 'C2')
+    assert [g['group'] for g in K.load_pool(path2)['groups']] == ['C1']
+
+
+def test_in_memory_run_and_budget():
+    ev = SyntheticEvaluator()
+    res = K.kfold_learning(ev, None, cycles=SYNTH_CYCLES, seed=1, budget=150,
+                           variant='improved', loop_samples=0)
+    assert res.path is None and len(res.computed_groups) == 6
+    assert all(g['n_evaluations'] <= 150 for g in res.pool['groups'])
