@@ -325,14 +325,18 @@ def cmd_demo(args):
                            + kfold_lines(response.result))
 
 
-def cmd_sweep(args):
+def _sweep(argv):
     from hesa_twin_pkg.core.sweep import main as sweep_main
-    return sweep_main(args.rest)
+    return sweep_main(argv)
 
 
-def cmd_reproduce(args):
+def _reproduce(argv):
     from hesa_optimizer_pkg.core.reproduce import main as reproduce_main
-    return reproduce_main(args.rest)
+    return reproduce_main(argv)
+
+
+#: Commands that hand their whole argument list to a core module's own parser.
+PASS_THROUGH = {'sweep': _sweep, 'reproduce': _reproduce}
 
 
 def build_parser():
@@ -407,18 +411,18 @@ def build_parser():
     p.add_argument('--verbose', action='store_true', help="show the nodes' log output")
     p.set_defaults(func=cmd_demo)
 
-    for name, func, text in (('sweep', cmd_sweep, 'evaluate the whole learning space'),
-                             ('reproduce', cmd_reproduce,
-                              "the study's experiments side by side with this twin")):
-        p = sub.add_parser(name, help=text + ' (no graph needed; --help for options)',
-                           add_help=False)
-        p.add_argument('rest', nargs=argparse.REMAINDER)
-        p.set_defaults(func=func)
+    for name, text in (('sweep', 'evaluate the whole learning space'),
+                       ('reproduce', "the study's experiments side by side with this twin")):
+        sub.add_parser(name, help=text + ' (no graph needed; --help for options)',
+                       add_help=False)
     return parser
 
 
 def main(argv=None):
     """Entry point of ``hesa``."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv and argv[0] in PASS_THROUGH:
+        return PASS_THROUGH[argv[0]](argv[1:])
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
