@@ -11,6 +11,7 @@ import re
 import threading
 import time
 
+from .core.kfold import kfold_learning, PoolMismatch
 from .core.oracle import Cancelled, TwinEvaluator
 from .core.pso import optimize, resolve_config
 
@@ -165,7 +166,6 @@ def run_optimize(evaluator, cycle, method, particles=0, iterations=0, budget=0, 
 def run_kfold(evaluator, cycles, method, pool_path, particles=0, iterations=0, budget=0,
               seed=0, tracker=None):
     """Run (or resume) k-fold learning into ``pool_path``; JobCancelled when cancelled."""
-    from .core.kfold import kfold_learning
     _, _, variant = resolve_method(method, allow_pso=False)
     overrides = swarm_overrides(particles, iterations)
     budget = check_budget(budget)
@@ -189,6 +189,8 @@ def run_kfold(evaluator, cycles, method, pool_path, particles=0, iterations=0, b
     except Cancelled as err:
         raise JobCancelled('k-fold cancelled: %s; finished groups are kept in %s'
                            % (err, pool_path)) from None
+    except PoolMismatch as err:
+        raise JobRequestError(str(err)) from None
 
 
 def make_evaluator(params, fixed=None):

@@ -135,9 +135,12 @@ class OptimizerNode(Node):
             raise RequestError('k-fold needs at least two cycles (one to learn, one to test)')
         return {n: STUDY_DUTY_CYCLES[n] for n in names}
 
-    def _pool_path(self, goal, method, cycles):
-        name = goal.run_name or 'kfold_%s_%s_p%d_n%d_b%d_s%d' % (
-            method, '-'.join(cycles), goal.particles, goal.iterations, goal.budget, goal.seed)
+    def _pool_path(self, goal, method, cycles, evaluator):
+        # derived names carry the twin's code fingerprint: after a model change the same goal
+        # starts a new pool instead of resuming one the old model computed
+        name = goal.run_name or 'kfold_%s_%s_p%d_n%d_b%d_s%d_%s' % (
+            method, '-'.join(cycles), goal.particles, goal.iterations, goal.budget, goal.seed,
+            evaluator.code_fingerprint()[:8])
         folder = Path(self.get_parameter('memory_pool_dir').value).expanduser()
         folder.mkdir(parents=True, exist_ok=True)
         return folder / (check_run_name(name) + '.json')
@@ -224,8 +227,8 @@ class OptimizerNode(Node):
     def _kfold(self, goal, tracker):
         method = resolve_method(goal.method, allow_pso=False)[0]
         cycles = self._kfold_cycles(list(goal.cycles))
-        pool_path = self._pool_path(goal, method, cycles)
         evaluator = make_evaluator(self._params)
+        pool_path = self._pool_path(goal, method, cycles, evaluator)
         result = run_kfold(evaluator, cycles, method, pool_path, goal.particles, goal.iterations,
                            goal.budget, goal.seed, tracker)
         return self._kfold_msg(result, method, cycles, evaluator)

@@ -252,3 +252,14 @@ def test_an_evaluate_call_is_answered_during_a_long_service_job(optimizer, twin,
         assert time.monotonic() < deadline
         ros_node.executor.spin_once(timeout_sec=0.1)
     assert future.result().error_code == KFold.Response.SUCCESS
+
+
+def test_a_run_name_with_other_settings_is_refused_with_the_reason(optimizer, ros_node):
+    client = wait_for_service(ros_node.node, KFold, OPT + '/kfold')
+    goal = KFoldGoal(cycles=['C5', 'C6'], method='hi_pso', run_name='shared', **SMALL)
+    first = call(ros_node.executor, client, KFold.Request(goal=goal), 300)
+    assert first.error_code == KFold.Response.SUCCESS, first.message
+    goal.seed = 8  # same run name, other settings: resuming would mix two runs
+    second = call(ros_node.executor, client, KFold.Request(goal=goal), 300)
+    assert second.error_code == KFold.Response.INVALID_REQUEST
+    assert 'seed' in second.message and 'shared.json' in second.message

@@ -53,6 +53,10 @@ GLOBAL_CHOICE_RULE = (
     'earlier group.')
 
 
+class PoolMismatch(ValueError):
+    """An existing memory pool was made with other run settings: it cannot be resumed."""
+
+
 @dataclass
 class KFoldResult:
     pool: dict                              # the memory pool (as stored)
@@ -124,6 +128,8 @@ def _run_settings(evaluator, cycles, seed, variant, budget, optimizer_options, l
         'damping_bound_ns_per_m': float(evaluator.damping_bound),
         'loop_samples': int(loop_samples),
         'evaluator': getattr(evaluator, 'identity', lambda: type(evaluator).__name__)(),
+        # a changed twin must not resume a pool computed by the old one
+        'twin_code': getattr(evaluator, 'code_fingerprint', lambda: '')(),
     }
     return json.loads(json.dumps(settings, allow_nan=False, default=str))
 
@@ -209,8 +215,10 @@ def kfold_learning(evaluator, pool_path=None, *, cycles: Optional[Mapping[str, o
     if path is not None and resume and path.exists():
         pool = load_pool(path)
         if pool.get('run') != settings:
-            raise ValueError(f'{path} holds a run with other settings; use another path or '
-                             'resume=False')
+            changed = sorted(k for k in set(settings) | set(pool.get('run') or {})
+                             if (pool.get('run') or {}).get(k) != settings.get(k))
+            raise PoolMismatch(f'{path} holds a run with other settings ({", ".join(changed)}); '
+                               'use another run name or path, or resume=False')
     if pool is None:
         pool = {'format': POOL_FORMAT, 'version': POOL_VERSION, 'run': settings,
                 'groups': [], 'complete': False, 'summary': None}
