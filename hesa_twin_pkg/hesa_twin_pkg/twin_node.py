@@ -56,7 +56,7 @@ PUBLISHING_PARAMETERS = {
                          'time) unless the request gives its own'),
     'publish_period_s': (0.02, 0.001, 1.0,
                          'wall-clock period of the publishing timer [s]; each tick publishes '
-                         'every sample that is due'),
+                         'every sample that is due (read-only: set it at start)'),
 }
 
 
@@ -123,9 +123,10 @@ class TwinNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('twin', **kwargs)
-        defaults = load_parameters()
+        defaults = load_parameters().as_dict()
+        self._model_parameter_names = tuple(defaults)
         sources = parameter_sources()
-        for name, value in defaults.as_dict().items():
+        for name, value in defaults.items():
             entry = sources.get(name, {})
             description = '%s [%s]; %s' % (entry.get('reason', name), entry.get('unit', '-'),
                                            entry.get('source', 'default'))
@@ -133,7 +134,7 @@ class TwinNode(Node):
                                    ParameterDescriptor(description=description))
         for name, (default, low, high, text) in PUBLISHING_PARAMETERS.items():
             self.declare_parameter(name, default, ParameterDescriptor(
-                description=text,
+                description=text, read_only=name == 'publish_period_s',
                 floating_point_range=[FloatingPointRange(from_value=low, to_value=high)]))
         self._params = self._parameters_from_ros({})
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -162,7 +163,7 @@ class TwinNode(Node):
 
     def _parameters_from_ros(self, changes):
         """Build validated core parameters from the node's parameters plus ``changes``."""
-        values = {name: self.get_parameter(name).value for name in load_parameters().as_dict()}
+        values = {name: self.get_parameter(name).value for name in self._model_parameter_names}
         values.update((k, v) for k, v in changes.items() if k not in PUBLISHING_PARAMETERS)
         return load_parameters(**{k: tuple(v) if isinstance(v, list) else v
                                   for k, v in values.items()})
