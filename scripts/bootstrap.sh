@@ -105,7 +105,8 @@ source "$ROOT/scripts/env.sh" --no-workspace
 # costs seconds). With --symlink-install the Python modules are linked, not copied, so edits to
 # <pkg>/<pkg>/**.py need no rebuild; interfaces, setup files, resources and data files do.
 cd "$ROOT"
-build_key="$( { echo "$key"; git ls-files -co --exclude-standard -- "${PACKAGES[@]}" \
+# (the environment's path is part of it: installed scripts name its python in their shebang)
+build_key="$( { echo "$key $ENV_DIR"; git ls-files -co --exclude-standard -- "${PACKAGES[@]}" \
   | grep -Ev '^hesa_[a-z_]+/hesa_[a-z_]+/.*\.py$' | sort | xargs -r sha1sum; } \
   | sha1sum | cut -c1-16)"
 if [[ "${HESA_FORCE_BUILD:-0}" != 1 && -f install/.hesa-build-key \
