@@ -301,6 +301,13 @@ class _Counting:
     def exhausted(self) -> bool:
         return self.budget is not None and self.n_evaluations >= self.budget
 
+    def evaluate_or_raise(self, designs):
+        """Like ``evaluate``, raising :class:`BudgetExhausted` if any design is left out."""
+        obj, viol, valid, evaluated = self.evaluate(designs)
+        if not np.all(evaluated):
+            raise BudgetExhausted(f'budget of {self.budget} unique evaluations spent')
+        return obj, viol, valid
+
     def _record(self, keys: Sequence, obj: np.ndarray, viol: np.ndarray):
         """Record newly evaluated designs, in order, into the anytime best."""
         for key, o, v in zip(keys, obj, viol):
@@ -359,13 +366,6 @@ class CountingOracle(_Counting):
         evaluated = self._seen[flat]
         return self._obj[flat], self._viol[flat], self._valid[flat], evaluated
 
-    def evaluate_or_raise(self, indices):
-        """Like :meth:`evaluate`, raising :class:`BudgetExhausted` if any is left out."""
-        obj, viol, valid, evaluated = self.evaluate(indices)
-        if not np.all(evaluated):
-            raise BudgetExhausted(f'budget of {self.budget} unique evaluations spent')
-        return obj, viol, valid
-
     @property
     def best_indices(self) -> Optional[np.ndarray]:
         return None if self.best_key is None else self.space.unflat([self.best_key])[0]
@@ -412,12 +412,6 @@ class ContinuousCountingOracle(_Counting):
         viol = np.array([o[1] for o in out])
         valid = np.array([o[2] for o in out])
         return obj, viol, valid, evaluated
-
-    def evaluate_or_raise(self, values):
-        obj, viol, valid, evaluated = self.evaluate(values)
-        if not np.all(evaluated):
-            raise BudgetExhausted(f'budget of {self.budget} unique evaluations spent')
-        return obj, viol, valid
 
     @property
     def best_values(self) -> Optional[np.ndarray]:
