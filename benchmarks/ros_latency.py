@@ -37,7 +37,6 @@ def main(argv=None):
     args = parser.parse_args(argv)
 
     domain = isolate()
-    from ament_index_python.packages import get_package_prefix
     from hesa_bringup.client import RosClient
     from hesa_msgs.msg import DutyCycle, TwinSample
     from hesa_msgs.srv import EvaluateDesign, RunExcitation
@@ -49,9 +48,9 @@ def main(argv=None):
     from hesa_twin_pkg.twin_node import publishing_grid, SAMPLES_QOS
 
     rate_hz = 10000.0
-    exe = os.path.join(get_package_prefix('hesa_twin_pkg'), 'lib', 'hesa_twin_pkg', 'twin_node')
-    node = subprocess.Popen([exe, '--ros-args', '-r', '__ns:=/hesa', '-p',
-                             'sample_rate_hz:=%.1f' % rate_hz, '-p', 'publish_period_s:=0.005'],
+    from hesa_bringup.graph import node_command
+    node = subprocess.Popen(node_command('hesa_twin_pkg', 'twin_node', 'twin', ros_args=[
+        '-p', 'sample_rate_hz:=%.1f' % rate_hz, '-p', 'publish_period_s:=0.005']),
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
     try:

@@ -6,23 +6,11 @@ import signal
 import subprocess
 import time
 
-from ament_index_python.packages import get_package_prefix
 
 from hesa_bringup.client import DISCOVERY_SETTLE_S
+from hesa_bringup.graph import node_command
 
 _STARTED = []
-
-
-def node_command(package, executable, name=None, namespace='/hesa', params_file=None,
-                 ros_args=()):
-    """Command line of an installed node executable with its ROS arguments."""
-    exe = os.path.join(get_package_prefix(package), 'lib', package, executable)
-    cmd = [exe, '--ros-args', '-r', '__ns:=' + namespace]
-    if name:
-        cmd += ['-r', '__node:=' + name]
-    if params_file:
-        cmd += ['--params-file', str(params_file)]
-    return cmd + list(ros_args)
 
 
 def start_process(cmd, log_path=None):
@@ -68,8 +56,8 @@ class NodeProcesses:
     def __init__(self):
         self.procs = []
 
-    def start(self, package, executable, log_path=None, **kwargs):
-        proc = start_process(node_command(package, executable, **kwargs), log_path)
+    def start(self, package, executable, log_path=None, name=None, **kwargs):
+        proc = start_process(node_command(package, executable, name, **kwargs), log_path)
         self.procs.append(proc)
         return proc
 

@@ -31,11 +31,22 @@ def default_params_file():
 
 
 def executable(package, name):
-    """Path of a node executable installed by colcon (lib/<package>/<name>)."""
+    """Return the path of a node executable installed by colcon (lib/<package>/<name>)."""
     path = Path(get_package_prefix(package)) / 'lib' / package / name
     if not path.exists():
         raise FileNotFoundError('%s not installed (run scripts/bootstrap.sh)' % path)
     return path
+
+
+def node_command(package, name, node_name=None, namespace=NAMESPACE, params_file=None,
+                 ros_args=()):
+    """Return the command line of an installed node with its ROS arguments."""
+    cmd = [str(executable(package, name)), '--ros-args', '-r', '__ns:=' + namespace]
+    if node_name:
+        cmd += ['-r', '__node:=' + node_name]
+    if params_file:
+        cmd += ['--params-file', str(params_file)]
+    return cmd + list(ros_args)
 
 
 class Graph:
@@ -56,9 +67,8 @@ class Graph:
 
     def start(self):
         for package, exe, name in self.nodes:
-            cmd = [str(executable(package, exe)), '--ros-args', '-r', '__ns:=' + self.namespace,
-                   '-r', '__node:=' + name, '--params-file', str(self.params_file)]
-            cmd += self.extra_ros_args
+            cmd = node_command(package, exe, name, self.namespace, self.params_file,
+                               self.extra_ros_args)
             proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                     stdin=subprocess.DEVNULL, start_new_session=True,
                                     env=os.environ.copy())

@@ -16,8 +16,9 @@ def test_a_second_run_gets_another_domain_id():
 
 def test_a_node_on_another_domain_is_not_seen(tmp_path):
     env = dict(os.environ, ROS_DOMAIN_ID=str((int(os.environ['ROS_DOMAIN_ID']) % 101) + 1))
-    from ros_helpers import node_command, stop_process
-    proc = subprocess.Popen(node_command('hesa_twin_pkg', 'twin_node', name='twin'), env=env,
+    from hesa_bringup.graph import node_command
+    from ros_helpers import stop_process
+    proc = subprocess.Popen(node_command('hesa_twin_pkg', 'twin_node', 'twin'), env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
     try:

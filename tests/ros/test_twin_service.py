@@ -5,6 +5,7 @@ import signal
 import threading
 import time
 
+from hesa_bringup.graph import node_command
 from hesa_msgs.msg import Design, DutyCycle
 from hesa_msgs.srv import EvaluateDesign
 from hesa_twin_pkg.core.batch import evaluate
@@ -12,8 +13,7 @@ from hesa_twin_pkg.core.catalogue import STUDY_DUTY_CYCLES
 from hesa_twin_pkg.core.design import design_matrix, design_row
 from hesa_twin_pkg.core.parameters import load_parameters
 import pytest
-from ros_helpers import call, node_command, run_cli, start_process, stop_process, \
-    wait_for_service
+from ros_helpers import call, run_cli, start_process, stop_process, wait_for_service
 
 SERVICE = '/hesa/twin/evaluate_design'
 
@@ -126,7 +126,7 @@ def test_cli_without_a_node_fails_fast_and_clearly():
 
 def test_killing_the_node_mid_call_gives_a_clear_error_within_the_timeout(tmp_path):
     from hesa_bringup.client import ClientError, RosClient
-    twin = start_process(node_command('hesa_twin_pkg', 'twin_node', name='twin'),
+    twin = start_process(node_command('hesa_twin_pkg', 'twin_node', 'twin'),
                          tmp_path / 'twin.log')
     try:
         with RosClient() as ros:
