@@ -58,6 +58,7 @@ HI_PSO_METHODS = {
     'hi-pso-improved': ('improved', {}),
     'recommended': ('recommended', {}),
     'recommended-v1': ('recommended-v1', {}),
+    'recommended-v2': ('recommended-v2', {}),
     # ablations of the improved variant
     'abl-no-trace': ('improved', {'boundary_trace': False}),
     'abl-no-trace-no-ls': ('improved', {'boundary_trace': False, 'local_search': False}),
@@ -68,6 +69,13 @@ HI_PSO_METHODS = {
     'try-trace-pairs': ('recommended-v1', {'trace_pairs': True}),
     'try-pairs-alternate': ('recommended-v1', {'trace_pairs': True, 'init': 'alternate'}),
     'try-pairs-p20': ('recommended-v1', {'trace_pairs': True, 'n_particles': 20}),
+    # the fourth round's steps from recommended-v2, and options not adopted
+    'try-v2-edge': ('recommended-v2', {'slice_interior_edge': True}),
+    'try-v2-edge-spread': ('recommended-v2', {'slice_interior_edge': True, 'init': 'spread'}),
+    'try-v2-no-interior': ('recommended-v2', {'slice_interior': False}),
+    'try-spread-256': ('recommended', {'spread_draws': 256}),
+    'try-patience-4': ('recommended', {'restart_patience': 4}),
+    'try-particles-12': ('recommended', {'n_particles': 12}),
 }
 MAIN_METHODS = ('recommended', 'hi-pso-improved', 'hi-pso-study', 'pso', 'scipy-de',
                 'pymoo-pso', 'optuna-tpe', 'random')

@@ -25,8 +25,12 @@ CASES = (
      {'init': 'lhs', 'descent': 'moore'}),
     # recorded when the slice walk, survey and interior lines became part of `recommended`
     # (2026-12-12, second round)
-    ('walk-budget', 'hi-pso', 'recommended', 400, {}),
-    ('walk-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
+    ('walk-budget', 'hi-pso', 'recommended-v2', 400, {}),
+    ('walk-small', 'hi-pso', 'recommended-v2', 250, {'n_particles': 6}),
+    # recorded when spread restarts, the edge-only interior survey and the warm-started
+    # survey became part of `recommended` (2026-12-13, fourth round)
+    ('spread-budget', 'hi-pso', 'recommended', 400, {}),
+    ('spread-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
 )
 SEEDS = (0, 1, 7)
 

@@ -238,7 +238,10 @@ class LocalPhases:
         from the best slice's (L, S), climbing while a neighbour slice holds a better
         design.  Boundary optima that lie in another slice than the swarm's, or far along a
         staircase boundary, are reached this way; every point is judged by Deb's rule.
-        Returns False when the budget is spent.
+        With ``slice_survey`` the first walk of a run surveys every slice first; a target
+        inside L is surveyed by line climbs (``slice_interior``), with
+        ``slice_interior_edge`` only when it sits at an end of S (else the survey is given
+        up for the run).  Returns False when the budget is spent.
         """
         eng = self.engine
         if eng.target.idx is None or eng.target.viol > 0 or self.space.dim < 3:
@@ -250,6 +253,11 @@ class LocalPhases:
         d = self._walk_direction(center, long_dim)
         if d is None:
             if not self.cfg.slice_interior:
+                return True
+            if self.cfg.slice_interior_edge and center[short_dim] not in (
+                    0, self.shape[short_dim] - 1):
+                # inside the plane: slices are not this landscape's structure
+                self.surveyed = True
                 return True
             d = 0                    # interior along L: each line's best by a line climb
         plane = (long_dim, short_dim, d)
@@ -284,16 +292,22 @@ class LocalPhases:
         combos = np.stack([g.ravel() for g in grids], axis=1)
         far = np.abs(combos - center[slice_dims]).sum(axis=1)
         found = []
+        probed = {}                  # slice -> long-dimension index its probe ended at
         for combo in combos[np.argsort(far, kind='stable')]:
             key = ('walk', d) + tuple(int(c) for c in combo)
             if key in self.polished:
                 continue
             pos = center.copy()
             pos[slice_dims] = combo
+            if self.cfg.survey_warm_start and probed:
+                # start from the nearest probed slice's answer (neighbours differ little)
+                near = min(probed, key=lambda c: np.abs(np.array(c) - combo).sum())
+                pos[long_dim] = probed[near]
             ok, q = self._line_best(pos, long_dim, d)
             if not ok:
                 return None
             if q is not None:
+                probed[tuple(int(c) for c in combo)] = q
                 pos[long_dim] = q
                 obj, viol, _, _ = eng.evaluate(pos[None, :])
                 found.append((float(obj[0]), float(viol[0]), pos.copy()))

@@ -65,6 +65,30 @@ def init_indices(rng: np.random.Generator, shape: np.ndarray, p: int, init: str)
     return np.minimum((u * shape).astype(np.int64), shape - 1)
 
 
+def spread_indices(rng: np.random.Generator, shape: np.ndarray, p: int, taken: np.ndarray,
+                   k: int = 16) -> np.ndarray:
+    """Return p candidate indices spread away from ``taken`` (greedy maximin).
+
+    Each is the farthest of k uniform draws from ``taken`` and the points already chosen,
+    in unit index coordinates (every dimension scaled to [0, 1]).
+    """
+    shape = np.asarray(shape)
+    scale = np.maximum(shape - 1, 1).astype(float)
+    ref = np.asarray(taken, dtype=float).reshape(-1, len(shape)) / scale
+    out = []
+    for _ in range(p):
+        cand = np.stack([rng.integers(0, n, size=k) for n in shape], axis=1)
+        if len(ref):
+            u = cand / scale
+            dist = np.min(((u[:, None, :] - ref[None, :, :]) ** 2).sum(-1), axis=1)
+            pick = cand[int(np.argmax(dist))]
+        else:
+            pick = cand[0]
+        out.append(pick)
+        ref = np.vstack([ref, pick[None, :] / scale])
+    return np.array(out, dtype=np.int64)
+
+
 # ----------------------------------------------------------------------------
 # coordinates (strategy objects)
 # ----------------------------------------------------------------------------

@@ -226,6 +226,10 @@ class CountingOracle(_Counting):
     def is_cached(self, indices) -> np.ndarray:
         return self._seen[self.space.flat(indices)]
 
+    def evaluated_indices(self) -> np.ndarray:
+        """(N, d) indices of every design evaluated so far."""
+        return self.space.unflat(np.flatnonzero(self._seen))
+
     def evaluate(self, indices):
         """``(objective, violation, valid, evaluated)`` of integer indices (N, 4)."""
         flat = self.space.flat(indices)

@@ -69,8 +69,10 @@ class SwarmConfig:
     c2: float = 2.0
     #: |v| limit per dimension as a fraction of the variable's range (None: none)
     velocity_limit: Optional[float] = 0.2
-    #: 'uniform', 'lhs' (stratified per dimension: end candidates always drawn) or
-    #: 'alternate' (uniform for the first swarm and every second restart, lhs between)
+    #: 'uniform', 'lhs' (stratified per dimension: end candidates always drawn),
+    #: 'alternate' (uniform for the first swarm and every second restart, lhs between) or
+    #: 'spread' (uniform first swarm; each restart particle the farthest of spread_draws
+    #: uniform draws from every design evaluated so far: restarts go where nobody looked)
     init: str = 'uniform'
     #: iterations without any new unique evaluation before stopping (or restarting)
     stall_iterations: int = 10
@@ -104,14 +106,24 @@ class SwarmConfig:
     #: with slice_walk: a target inside the long dimension (no infeasible side) walks its
     #: slices too, each line's best found by a line climb instead of a boundary search
     slice_interior: bool = False
+    #: with slice_interior: survey an interior target only when it sits at an end of the
+    #: short dimension (an edge of the plane, where the slices' optima line up); a target
+    #: inside the plane gives the survey up for the run, leaving its budget to the restarts
+    slice_interior_edge: bool = False
+    #: the survey starts each slice's probe from the nearest probed slice's answer
+    survey_warm_start: bool = False
+    #: with init='spread': uniform draws per restart particle, the farthest one kept
+    spread_draws: int = 64
 
     def __post_init__(self):
         if self.memory not in ('iteration', 'personal'):
             raise RequestError("memory must be 'iteration' or 'personal'")
         if self.coordinates not in ('value', 'index'):
             raise RequestError("coordinates must be 'value' or 'index'")
-        if self.init not in ('uniform', 'lhs', 'alternate'):
-            raise RequestError("init must be 'uniform', 'lhs' or 'alternate'")
+        if self.init not in ('uniform', 'lhs', 'alternate', 'spread'):
+            raise RequestError("init must be 'uniform', 'lhs', 'alternate' or 'spread'")
+        if self.spread_draws < 1:
+            raise RequestError('spread_draws must be positive')
         if self.descent not in ('moore', 'coordinate'):
             raise RequestError("descent must be 'moore' or 'coordinate'")
         if self.n_particles < 1:
@@ -144,10 +156,14 @@ def check_objective(objective: Optional[str]) -> str:
 VARIANTS['recommended-v1'] = replace(VARIANTS['improved'], polish_swarm_best=True,
                                      trace_monotone_checks=2, init='uniform',
                                      descent='coordinate')
-#: recommended-v1 plus the slice walk, survey and interior lines (second round, chosen on
-#: the tuning half; docs/optimizer.md).
-VARIANTS['recommended'] = replace(VARIANTS['recommended-v1'], slice_walk=True, slice_survey=2,
-                                  slice_interior=True)
+#: recommended-v1 plus the slice walk, survey and interior lines (third round), kept for
+#: comparison.
+VARIANTS['recommended-v2'] = replace(VARIANTS['recommended-v1'], slice_walk=True,
+                                     slice_survey=2, slice_interior=True)
+#: recommended-v2 with spread restarts, an interior survey only at the plane's edge and a
+#: warm-started survey (fourth round, chosen on the tuning half; docs/optimizer.md).
+VARIANTS['recommended'] = replace(VARIANTS['recommended-v2'], init='spread',
+                                  slice_interior_edge=True, survey_warm_start=True)
 
 
 def make_rng(rng=None, seed=None) -> np.random.Generator:
@@ -274,7 +290,12 @@ class Engine:
         init = cfg.init
         if init == 'alternate':
             init = 'uniform' if self.n_restarts % 2 == 0 else 'lhs'
-        x = self.coords.init(self.rng, p, init)
+        if init == 'spread' and self.n_restarts > 0 and self.coords.discrete:
+            x = self.coords.position_of(ops.spread_indices(
+                self.rng, np.array(self.space.shape), p, self.counting.evaluated_indices(),
+                cfg.spread_draws))
+        else:
+            x = self.coords.init(self.rng, p, 'uniform' if init == 'spread' else init)
         v = ops.initial_velocity(self.rng, p, d, self.vmax, cfg.memory)
         pbest = [ops.Best(d) for _ in range(p)]
         sbest = ops.Best(d)               # this swarm's all-time best (gb_i)
