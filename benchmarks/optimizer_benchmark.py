@@ -76,6 +76,7 @@ HI_PSO_METHODS = {
     'try-spread-256': ('recommended', {'spread_draws': 256}),
     'try-patience-4': ('recommended', {'restart_patience': 4}),
     'try-particles-12': ('recommended', {'n_particles': 12}),
+    'try-survey-2': ('recommended', {'slice_survey': 2}),
 }
 MAIN_METHODS = ('recommended', 'hi-pso-improved', 'hi-pso-study', 'pso', 'scipy-de',
                 'pymoo-pso', 'optuna-tpe', 'random')

@@ -87,19 +87,51 @@ def test_an_interior_target_is_surveyed_only_at_an_edge_of_the_plane(k_t, survey
     obj, viol, _, _ = oracle.evaluate(start[None, :])
     eng.best.offer(obj[0], viol[0], eng.coords.position_of(start), start)
     assert eng.local.walk()
-    assert eng.local.surveyed                # given up or done: never again in this run
     n_slices = SHAPE[0] * SHAPE[1]
     if surveyed:                              # a line climb in every other slice
+        assert eng.local.surveyed
         assert oracle.n_evaluations > n_slices
         assert tuple(eng.best.idx[:2]) == (2, 3)            # the best slice was found
     else:
         assert oracle.n_evaluations <= 3     # the start and its two gear neighbours
+        assert not eng.local.surveyed        # a walk alone does not give the survey up
     # without the edge rule the inside target is surveyed too (the third round's rule)
     oracle2 = orc.CountingOracle(table)
     eng2 = _engine(oracle2, slice_interior_edge=False)
     eng2.best.offer(obj[0], viol[0], eng2.coords.position_of(start), start)
     assert eng2.local.walk()
     assert oracle2.n_evaluations > n_slices
+
+
+def test_a_polish_that_ends_inside_the_plane_gives_the_survey_up_a_passing_target_does_not():
+    table = _interior_table(_space())
+    # the plane's own optimum (20, 6) of slice (0, 0): the polish ends there, inside
+    oracle = orc.CountingOracle(table)
+    eng = _engine(oracle)
+    start = np.array([0, 0, 20, 6])
+    obj, viol, _, _ = oracle.evaluate(start[None, :])
+    eng.best.offer(obj[0], viol[0], eng.coords.position_of(start), start)
+    assert eng.local.polish()
+    assert eng.local.surveyed
+    assert tuple(eng.best.idx) == (0, 0, 20, 6)            # no survey: slice (2, 3) unseen
+    # a start inside the plane whose descent leaves it for the k_t edge: surveyed there
+    edge = _edge_table(_space())
+    oracle = orc.CountingOracle(edge)
+    eng = _engine(oracle)
+    start = np.array([0, 0, 20, SHAPE[3] - 3])   # the trace's probes move it one step
+    obj, viol, _, _ = oracle.evaluate(start[None, :])
+    eng.best.offer(obj[0], viol[0], eng.coords.position_of(start), start)
+    assert eng.local.polish()
+    assert eng.local.surveyed
+    assert tuple(eng.best.idx) == (2, 3, 20, SHAPE[3] - 1)  # the survey found slice (2, 3)
+
+
+def _edge_table(space):
+    """No constraint; every slice peaks at gear 20 and the largest k_t (an edge)."""
+    b, d, g, k = np.meshgrid(*[np.arange(n) for n in SHAPE], indexing='ij')
+    objective = 0.6 - 1e-4 * (g - 20.0) ** 2 + 1e-4 * k + 1e-3 * (b == 2) * (d == 3)
+    return orc.TableOracle(space, objective.ravel(), np.zeros(objective.size),
+                           np.ones(objective.size, bool))
 
 
 def test_a_warm_started_survey_finds_the_same_boundaries_for_fewer_evaluations():

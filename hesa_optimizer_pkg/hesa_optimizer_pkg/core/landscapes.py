@@ -368,6 +368,18 @@ LANDSCAPES: Dict[str, Landscape] = {ls.name: ls for ls in (
               'R_ex = 12 Ohm, c+ = 1.7e4 N s/m',
               overrides={'preset': 'gear-motor', 'external_resistance_ohm': 12.0},
               damping_bound=1.7e4),
+    # fourth round: built as held-out checks with hesa sweep --params, then used to choose
+    # when the survey is given up (so moved to the tuning half)
+    Landscape('twin-rex-25-bound-1.45e4', 'tuning', 'R_ex = 25 Ohm, c+ = 1.45e4 N s/m',
+              overrides={'external_resistance_ohm': 25.0}, damping_bound=1.45e4),
+    Landscape('twin-gear-motor-rex-30-bound-1.7e4', 'tuning', 'gear-motor preset, '
+              'R_ex = 30 Ohm, c+ = 1.7e4 N s/m',
+              overrides={'preset': 'gear-motor', 'external_resistance_ohm': 30.0},
+              damping_bound=1.7e4),
+    Landscape('twin-hpa-v0-0.25l-pipe-2m-bound-1.9e4', 'tuning', 'HPA volume 0.25 l, pipe '
+              '2 m, c+ = 1.9e4 N s/m',
+              overrides={'hpa_volume_m3': 0.25e-3, 'pipe_length_m': 2.0},
+              damping_bound=1.9e4),
     # --- evaluation half ---
     Landscape('twin-bound-1.6e4', 'evaluation', 'damping bound c+ = 1.6e4 N s/m',
               damping_bound=1.6e4),

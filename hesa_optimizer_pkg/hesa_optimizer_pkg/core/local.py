@@ -92,6 +92,7 @@ class LocalPhases:
         self.polished = set()         # designs whose neighbourhood / trace is done
         self.nonmonotone = 0          # traced lines where feasibility was not monotone
         self.surveyed = False         # the slice survey runs once per run
+        self.inside_at = None         # flat index of the last target inside the plane
 
     # --- neighbourhood descent -----------------------------------------
     def descend(self) -> bool:
@@ -240,8 +241,9 @@ class LocalPhases:
         staircase boundary, are reached this way; every point is judged by Deb's rule.
         With ``slice_survey`` the first walk of a run surveys every slice first; a target
         inside L is surveyed by line climbs (``slice_interior``), with
-        ``slice_interior_edge`` only when it sits at an end of S (else the survey is given
-        up for the run).  Returns False when the budget is spent.
+        ``slice_interior_edge`` only when it sits at an end of S (a polish that ends inside
+        the plane gives the survey up for the run).  Returns False when the budget is
+        spent.
         """
         eng = self.engine
         if eng.target.idx is None or eng.target.viol > 0 or self.space.dim < 3:
@@ -256,8 +258,9 @@ class LocalPhases:
                 return True
             if self.cfg.slice_interior_edge and center[short_dim] not in (
                     0, self.shape[short_dim] - 1):
-                # inside the plane: slices are not this landscape's structure
-                self.surveyed = True
+                # inside the plane: slices are not this landscape's structure; the survey
+                # is given up if the polish ends here (polish), not at a passing target
+                self.inside_at = int(self.space.flat(center[None, :])[0])
                 return True
             d = 0                    # interior along L: each line's best by a line climb
         plane = (long_dim, short_dim, d)
@@ -470,7 +473,7 @@ class LocalPhases:
             and self.nonmonotone >= self.cfg.trace_monotone_checks)
 
     def polish(self) -> bool:
-        """Boundary trace, then descent, until neither improves; False when the run stops."""
+        """Boundary trace, walk, then descent, until none improves; False when the run stops."""
         eng = self.engine
         while True:
             if eng.target.idx is None:
@@ -490,4 +493,6 @@ class LocalPhases:
             if self.cfg.local_search and not self.descend():
                 return False
             if int(self.space.flat(eng.target.idx[None, :])[0]) == start:
+                if self.inside_at == start:
+                    self.surveyed = True     # polished inside the plane: no survey this run
                 return True

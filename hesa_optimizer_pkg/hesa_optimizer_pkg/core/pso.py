@@ -107,8 +107,9 @@ class SwarmConfig:
     #: slices too, each line's best found by a line climb instead of a boundary search
     slice_interior: bool = False
     #: with slice_interior: survey an interior target only when it sits at an end of the
-    #: short dimension (an edge of the plane, where the slices' optima line up); a target
-    #: inside the plane gives the survey up for the run, leaving its budget to the restarts
+    #: short dimension (an edge of the plane, where the slices' optima line up); a polish
+    #: that ends inside the plane gives the survey up for the run, leaving its budget to
+    #: the restarts
     slice_interior_edge: bool = False
     #: the survey starts each slice's probe from the nearest probed slice's answer
     survey_warm_start: bool = False
@@ -160,10 +161,12 @@ VARIANTS['recommended-v1'] = replace(VARIANTS['improved'], polish_swarm_best=Tru
 #: comparison.
 VARIANTS['recommended-v2'] = replace(VARIANTS['recommended-v1'], slice_walk=True,
                                      slice_survey=2, slice_interior=True)
-#: recommended-v2 with spread restarts, an interior survey only at the plane's edge and a
-#: warm-started survey (fourth round, chosen on the tuning half; docs/optimizer.md).
+#: recommended-v2 with spread restarts, an interior survey only at the plane's edge, a
+#: warm-started survey whose three best slices are walked (fourth round, chosen on the
+#: tuning half; docs/optimizer.md).
 VARIANTS['recommended'] = replace(VARIANTS['recommended-v2'], init='spread',
-                                  slice_interior_edge=True, survey_warm_start=True)
+                                  slice_interior_edge=True, survey_warm_start=True,
+                                  slice_survey=3)
 
 
 def make_rng(rng=None, seed=None) -> np.random.Generator:
