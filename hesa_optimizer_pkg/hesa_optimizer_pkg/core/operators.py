@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from typing import List, Optional, Tuple
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from .compare import better
 from .space import LearningSpace
@@ -70,22 +71,28 @@ def spread_indices(rng: np.random.Generator, shape: np.ndarray, p: int, taken: n
     """Return p candidate indices spread away from ``taken`` (greedy maximin).
 
     Each is the farthest of k uniform draws from ``taken`` and the points already chosen,
-    in unit index coordinates (every dimension scaled to [0, 1]).
+    in unit index coordinates (every dimension scaled to [0, 1]).  The nearest taken
+    design comes from a KD-tree (scipy), so a restart after 80,000 evaluations costs
+    milliseconds, not seconds; distances are then computed as a brute-force search would.
     """
     shape = np.asarray(shape)
     scale = np.maximum(shape - 1, 1).astype(float)
     ref = np.asarray(taken, dtype=float).reshape(-1, len(shape)) / scale
+    tree = cKDTree(ref) if len(ref) else None
+    chosen = np.zeros((0, len(shape)))
     out = []
     for _ in range(p):
         cand = np.stack([rng.integers(0, n, size=k) for n in shape], axis=1)
-        if len(ref):
-            u = cand / scale
-            dist = np.min(((u[:, None, :] - ref[None, :, :]) ** 2).sum(-1), axis=1)
-            pick = cand[int(np.argmax(dist))]
-        else:
-            pick = cand[0]
+        u = cand / scale
+        dist = np.full(k, np.inf)
+        if tree is not None:
+            dist = ((u - ref[tree.query(u)[1]]) ** 2).sum(-1)
+        if len(chosen):
+            dist = np.minimum(dist, ((u[:, None, :] - chosen[None, :, :]) ** 2).sum(-1)
+                              .min(axis=1))
+        pick = cand[int(np.argmax(dist))] if np.isfinite(dist).any() else cand[0]
         out.append(pick)
-        ref = np.vstack([ref, pick[None, :] / scale])
+        chosen = np.vstack([chosen, pick[None, :] / scale])
     return np.array(out, dtype=np.int64)
 
 
