@@ -8,25 +8,17 @@ designs:
 """
 
 import argparse
+from pathlib import Path
+import sys
 import time
 
 from hesa_optimizer_pkg.core import operators as ops
 import numpy as np
 
+# the brute-force reference the tests compare against (one definition for both)
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'hesa_optimizer_pkg' / 'test'))
 
-def brute_force(rng, shape, p, taken, k):
-    """Return the same greedy maximin draw, every distance computed."""
-    scale = np.maximum(np.asarray(shape) - 1, 1).astype(float)
-    ref = np.asarray(taken, dtype=float).reshape(-1, len(shape)) / scale
-    out = []
-    for _ in range(p):
-        cand = np.stack([rng.integers(0, n, size=k) for n in shape], axis=1)
-        u = cand / scale
-        dist = ((u[:, None, :] - ref[None, :, :]) ** 2).sum(-1).min(axis=1)
-        pick = cand[int(np.argmax(dist))]
-        out.append(pick)
-        ref = np.vstack([ref, pick[None, :] / scale])
-    return np.array(out, dtype=np.int64)
+from spread_reference import spread_brute_force  # noqa: E402,I100
 
 
 def main():
@@ -43,7 +35,7 @@ def main():
         a = ops.spread_indices(np.random.default_rng(r), shape, 10, taken, 64)
         times['kd-tree'].append(time.perf_counter() - t)
         t = time.perf_counter()
-        b = brute_force(np.random.default_rng(r), shape, 10, taken, 64)
+        b = spread_brute_force(np.random.default_rng(r), shape, 10, taken, 64)
         times['brute force'].append(time.perf_counter() - t)
         assert np.array_equal(a, b), 'the two draws differ'
     kd, bf = (min(times[k]) for k in ('kd-tree', 'brute force'))

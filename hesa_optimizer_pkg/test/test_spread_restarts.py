@@ -9,6 +9,7 @@ from hesa_optimizer_pkg.core import pso as P
 from hesa_optimizer_pkg.core.errors import RequestError
 import numpy as np
 import pytest
+from spread_reference import spread_brute_force
 from test_slice_walk import _slice_best, _space, _table, SHAPE
 
 
@@ -38,24 +39,6 @@ def test_spread_draws_land_away_from_what_was_evaluated():
     assert first.shape == (1, 4)
 
 
-def _spread_brute_force(rng, shape, p, taken, k):
-    """Draw greedily by brute force: every distance to every taken design."""
-    scale = np.maximum(np.asarray(shape) - 1, 1).astype(float)
-    ref = np.asarray(taken, dtype=float).reshape(-1, len(shape)) / scale
-    out = []
-    for _ in range(p):
-        cand = np.stack([rng.integers(0, n, size=k) for n in shape], axis=1)
-        u = cand / scale
-        if len(ref):
-            dist = ((u[:, None, :] - ref[None, :, :]) ** 2).sum(-1).min(axis=1)
-            pick = cand[int(np.argmax(dist))]
-        else:
-            pick = cand[0]
-        out.append(pick)
-        ref = np.vstack([ref, pick[None, :] / scale])
-    return np.array(out, dtype=np.int64)
-
-
 def test_the_kd_tree_spread_picks_what_a_brute_force_search_picks():
     shape = np.array([6, 10, 81, 17])                    # the study space's shape
     data = np.random.default_rng(11)
@@ -63,7 +46,7 @@ def test_the_kd_tree_spread_picks_what_a_brute_force_search_picks():
         n = int(data.integers(0, 1500))
         taken = np.stack([data.integers(0, s, size=n) for s in shape], axis=1)
         got = ops.spread_indices(np.random.default_rng(case), shape, 10, taken, k=64)
-        want = _spread_brute_force(np.random.default_rng(case), shape, 10, taken, 64)
+        want = spread_brute_force(np.random.default_rng(case), shape, 10, taken, 64)
         assert np.array_equal(got, want), case
 
 
