@@ -283,7 +283,8 @@ class LocalPhases:
         """One boundary probe per unwalked slice at the target's S; best first (None: budget).
 
         Finds the slice basins a hill-climb over neighbour slices cannot reach (two basins of
-        (bore, displacement) on the gear-motor preset); about 5 evaluations per slice.
+        (bore, displacement) on the gear-motor preset); 7-11 evaluations per slice were
+        measured on the study space (about 20 % fewer with ``survey_warm_start``).
         """
         eng = self.engine
         long_dim, short_dim, d = plane
