@@ -313,6 +313,10 @@ class Landscape:
 _TUNING_SEEDS = (0, 1, 2)
 _MORE_TUNING_SEEDS = (3, 4, 5, 6, 7, 8)
 _EVALUATION_SEEDS = (100, 101, 102)
+#: fifth round: many more instances per family (the first tuning instances had become easy)
+_FIFTH_TUNING_SEEDS = tuple(range(10, 30))
+_FIFTH_MULTIMODAL_SEEDS = tuple(range(10, 60))
+_FIFTH_EVALUATION_SEEDS = tuple(range(200, 220))
 
 LANDSCAPES: Dict[str, Landscape] = {ls.name: ls for ls in (
     # --- tuning half ---
@@ -380,6 +384,16 @@ LANDSCAPES: Dict[str, Landscape] = {ls.name: ls for ls in (
               '2 m, c+ = 1.9e4 N s/m',
               overrides={'hpa_volume_m3': 0.25e-3, 'pipe_length_m': 2.0},
               damping_bound=1.9e4),
+    # fifth round: fresh synthetic instances (the first ones had become easy for the tuned
+    # variant: 1,338 of 1,350 tuning hits, while 20 new multimodal instances gave 74 %)
+    Landscape('syn-multimodal-t3', 'tuning', 'as syn-multimodal-t, seeds 10-59',
+              synthetic=('multimodal', _FIFTH_MULTIMODAL_SEEDS)),
+    Landscape('syn-interior-monotone-t3', 'tuning', 'as syn-interior-monotone-t, seeds 10-29',
+              synthetic=('interior-monotone', _FIFTH_TUNING_SEEDS)),
+    Landscape('syn-interior-nonmonotone-t3', 'tuning', 'as syn-interior-nonmonotone-t, '
+              'seeds 10-29', synthetic=('interior-nonmonotone', _FIFTH_TUNING_SEEDS)),
+    Landscape('syn-plateau-t3', 'tuning', 'as syn-plateau-t, seeds 10-29',
+              synthetic=('plateau', _FIFTH_TUNING_SEEDS)),
     # --- evaluation half ---
     Landscape('twin-bound-1.6e4', 'evaluation', 'damping bound c+ = 1.6e4 N s/m',
               damping_bound=1.6e4),
@@ -409,6 +423,40 @@ LANDSCAPES: Dict[str, Landscape] = {ls.name: ls for ls in (
               damping_bound=1.7e4),
     Landscape('twin-gear-motor-bound-1.5e4', 'evaluation', 'gear-motor preset, '
               'c+ = 1.5e4 N s/m', overrides={'preset': 'gear-motor'}, damping_bound=1.5e4),
+    # held out in the fourth round (h4-h6 of docs/optimizer.md, run once, never tuned on)
+    Landscape('twin-rex-35-bound-1.25e4', 'evaluation', 'R_ex = 35 Ohm, c+ = 1.25e4 N s/m',
+              overrides={'external_resistance_ohm': 35.0}, damping_bound=1.25e4),
+    Landscape('twin-gear-motor-hpa-p0-4e5-bound-1.4e4', 'evaluation', 'gear-motor preset, '
+              'HPA pre-charge 4e5 Pa, c+ = 1.4e4 N s/m',
+              overrides={'preset': 'gear-motor', 'hpa_precharge_pressure_pa': 4.0e5},
+              damping_bound=1.4e4),
+    Landscape('twin-gear-motor-rex-15-bound-2.0e4', 'evaluation', 'gear-motor preset, '
+              'R_ex = 15 Ohm, c+ = 2.0e4 N s/m',
+              overrides={'preset': 'gear-motor', 'external_resistance_ohm': 15.0},
+              damping_bound=2.0e4),
+    # fifth round: fresh instances of every synthetic family, defined before the round's
+    # tuning and first run for its report
+    Landscape('syn-interior-monotone-e2', 'evaluation', 'as the tuning family, seeds '
+              '200-219', synthetic=('interior-monotone', _FIFTH_EVALUATION_SEEDS)),
+    Landscape('syn-interior-nonmonotone-e2', 'evaluation', 'as the tuning family, seeds '
+              '200-219', synthetic=('interior-nonmonotone', _FIFTH_EVALUATION_SEEDS)),
+    Landscape('syn-multimodal-e2', 'evaluation', 'as the tuning family, seeds 200-219',
+              synthetic=('multimodal', _FIFTH_EVALUATION_SEEDS)),
+    Landscape('syn-plateau-e2', 'evaluation', 'as the tuning family, seeds 200-219',
+              synthetic=('plateau', _FIFTH_EVALUATION_SEEDS)),
+    # held out in the fifth round (h7-h9 of docs/optimizer.md, run once, never tuned on)
+    Landscape('twin-rex-12-pipe-4m-bound-1.6e4', 'evaluation', 'R_ex = 12 Ohm, pipe 4 m, '
+              'c+ = 1.6e4 N s/m',
+              overrides={'external_resistance_ohm': 12.0, 'pipe_length_m': 4.0},
+              damping_bound=1.6e4),
+    Landscape('twin-gear-motor-hpa-v0-0.2l-bound-1.2e4', 'evaluation', 'gear-motor preset, '
+              'HPA volume 0.2 l, c+ = 1.2e4 N s/m',
+              overrides={'preset': 'gear-motor', 'hpa_volume_m3': 0.2e-3},
+              damping_bound=1.2e4),
+    Landscape('twin-hpa-p0-4.5e5-rex-50-bound-1.75e4', 'evaluation', 'HPA pre-charge '
+              '4.5e5 Pa, R_ex = 50 Ohm, c+ = 1.75e4 N s/m',
+              overrides={'hpa_precharge_pressure_pa': 4.5e5, 'external_resistance_ohm': 50.0},
+              damping_bound=1.75e4),
 )}
 
 
