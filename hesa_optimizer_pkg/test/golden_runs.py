@@ -29,8 +29,11 @@ CASES = (
     ('walk-small', 'hi-pso', 'recommended-v2', 250, {'n_particles': 6}),
     # recorded when spread restarts, the edge-only interior survey and the warm-started
     # survey became part of `recommended` (2026-12-13, fourth round)
-    ('spread-budget', 'hi-pso', 'recommended', 400, {}),
-    ('spread-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
+    ('spread-budget', 'hi-pso', 'recommended-v3', 400, {}),
+    ('spread-small', 'hi-pso', 'recommended-v3', 250, {'n_particles': 6}),
+    # recorded when basin climbs became part of `recommended` (2026-12-13, fifth round)
+    ('basin-budget', 'hi-pso', 'recommended', 400, {}),
+    ('basin-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
 )
 SEEDS = (0, 1, 7)
 

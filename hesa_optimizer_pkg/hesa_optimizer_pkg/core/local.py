@@ -459,6 +459,26 @@ class LocalPhases:
                     best = t
         return True, best, seen[best][1] <= 0
 
+    def climb(self) -> bool:
+        """Line climbs along every axis from the target until a whole pass stays put.
+
+        The cheap way up a smooth bump (gallop and ternary search per axis, a few
+        evaluations per axis); used from basin seeds (``basin_climbs``).  False when the
+        run must stop.
+        """
+        eng = self.engine
+        while eng.target.idx is not None:
+            before = int(self.space.flat(eng.target.idx[None, :])[0])
+            for i in range(self.space.dim):
+                ok, _, _ = self._line_climb(np.array(eng.target.idx, dtype=np.int64), i)
+                if not eng.tick('climb', self.space.values(eng.target.idx[None, :])):
+                    return False
+                if not ok:
+                    return False
+            if int(self.space.flat(eng.target.idx[None, :])[0]) == before:
+                return True
+        return True
+
     @property
     def trace_enabled(self) -> bool:
         """Whether the boundary trace runs (configured and not dropped by the monotone check)."""

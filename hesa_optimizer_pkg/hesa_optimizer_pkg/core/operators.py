@@ -96,6 +96,33 @@ def spread_indices(rng: np.random.Generator, shape: np.ndarray, p: int, taken: n
     return np.array(out, dtype=np.int64)
 
 
+def basin_seeds(indices: np.ndarray, obj: np.ndarray, shape: np.ndarray, radius: float,
+                limit: int = 200) -> np.ndarray:
+    """Rows of ``indices`` with no better design nearby, best first.
+
+    Nearest-better clustering of evaluated designs: a design whose every neighbour is worse
+    is the top of its own basin as far as the evaluations tell.  *Nearby* is no farther
+    than ``radius`` in unit index coordinates (every dimension scaled to [0, 1]) or one
+    candidate step in every dimension (the Moore neighbourhood, which matters where a
+    dimension has so few candidates that one step is longer than the radius).  Only the
+    ``limit`` best designs are examined; every design better than one of them is among
+    them, so the test needs those ``limit`` designs only, however many were evaluated.
+    """
+    indices = np.asarray(indices).reshape(-1, len(shape))
+    obj = np.asarray(obj, dtype=float)
+    top = np.argsort(-obj, kind='stable')[:limit]
+    if not len(top):
+        return np.zeros(0, dtype=np.int64)
+    scale = np.maximum(np.asarray(shape) - 1, 1).astype(float)
+    idx, o = indices[top], obj[top]
+    u = idx / scale
+    d2 = ((u[:, None, :] - u[None, :, :]) ** 2).sum(-1)
+    moore = np.abs(idx[:, None, :] - idx[None, :, :]).max(-1) <= 1
+    near = (d2 <= radius ** 2 * (1 + 1e-12)) | moore
+    beaten = np.any(near & (o[None, :] > o[:, None]), axis=1)
+    return top[~beaten].astype(np.int64)
+
+
 # ----------------------------------------------------------------------------
 # coordinates (strategy objects)
 # ----------------------------------------------------------------------------

@@ -230,6 +230,11 @@ class CountingOracle(_Counting):
         """(N, d) indices of every design evaluated so far."""
         return self.space.unflat(np.flatnonzero(self._seen))
 
+    def evaluated_designs(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(flat keys, objective, violation) of every design evaluated so far."""
+        flat = np.flatnonzero(self._seen)
+        return flat, self._obj[flat].copy(), self._viol[flat].copy()
+
     def evaluate(self, indices):
         """``(objective, violation, valid, evaluated)`` of integer indices (N, 4)."""
         flat = self.space.flat(indices)

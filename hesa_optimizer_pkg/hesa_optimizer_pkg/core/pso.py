@@ -115,6 +115,12 @@ class SwarmConfig:
     survey_warm_start: bool = False
     #: with init='spread': uniform draws per restart particle, the farthest one kept
     spread_draws: int = 64
+    #: before each restart, climb from this many *basin seeds* not climbed before: evaluated
+    #: feasible designs with no better one within basin_radius (unit index coordinates),
+    #: best first, each by line climbs along every axis (:meth:`.local.LocalPhases.climb`).
+    #: The tops of bumps a swarm flew over are reached for a few evaluations each.
+    basin_climbs: int = 0
+    basin_radius: float = 0.25
 
     def __post_init__(self):
         if self.memory not in ('iteration', 'personal'):
@@ -125,6 +131,10 @@ class SwarmConfig:
             raise RequestError("init must be 'uniform', 'lhs', 'alternate' or 'spread'")
         if self.spread_draws < 1:
             raise RequestError('spread_draws must be positive')
+        if self.basin_climbs < 0:
+            raise RequestError('basin_climbs must be zero or positive')
+        if not 0 < self.basin_radius <= 2:
+            raise RequestError('basin_radius must be in (0, 2] (unit index coordinates)')
         if self.descent not in ('moore', 'coordinate'):
             raise RequestError("descent must be 'moore' or 'coordinate'")
         if self.n_particles < 1:
@@ -162,11 +172,13 @@ VARIANTS['recommended-v1'] = replace(VARIANTS['improved'], polish_swarm_best=Tru
 VARIANTS['recommended-v2'] = replace(VARIANTS['recommended-v1'], slice_walk=True,
                                      slice_survey=2, slice_interior=True)
 #: recommended-v2 with spread restarts, an interior survey only at the plane's edge, a
-#: warm-started survey whose three best slices are walked (fourth round, chosen on the
+#: warm-started survey whose three best slices are walked (fourth round), kept for comparison.
+VARIANTS['recommended-v3'] = replace(VARIANTS['recommended-v2'], init='spread',
+                                     slice_interior_edge=True, survey_warm_start=True,
+                                     slice_survey=3)
+#: recommended-v3 with four basin climbs before each restart (fifth round, chosen on the
 #: tuning half; docs/optimizer.md).
-VARIANTS['recommended'] = replace(VARIANTS['recommended-v2'], init='spread',
-                                  slice_interior_edge=True, survey_warm_start=True,
-                                  slice_survey=3)
+VARIANTS['recommended'] = replace(VARIANTS['recommended-v3'], basin_climbs=4)
 
 
 def make_rng(rng=None, seed=None) -> np.random.Generator:
@@ -224,6 +236,7 @@ class Engine:
         self.n_restarts = 0
         self.stop_reason = None
         self.local = LocalPhases(self)
+        self.climbed = set()          # flat keys of basin seeds climbed and where they ended
 
     # --- the surface the local phases use --------------------------------
     def evaluate(self, designs):
@@ -354,8 +367,39 @@ class Engine:
                 return False
         if (cfg.local_search or cfg.boundary_trace) and not self.local.polish():
             return False
+        if cfg.basin_climbs and self.coords.discrete and not self._climb_basins():
+            return False
         self.n_restarts += 1
         self._record('restart', np.zeros((0, self.space.dim)))
+        return True
+
+    def _climb_basins(self) -> bool:
+        """Line-climb from the best basin seeds not climbed yet; False when the run stops.
+
+        Seeds are found again after every climb: a climb's evaluations can show that the
+        next seed sits on the slope of a basin already climbed.
+        """
+        for _ in range(self.cfg.basin_climbs):
+            flat, obj, viol = self.counting.evaluated_designs()
+            feasible = viol <= 0
+            flat, obj, viol = flat[feasible], obj[feasible], viol[feasible]
+            indices = self.space.unflat(flat)
+            best_key = None if self.best.idx is None else int(
+                self.space.flat(self.best.idx[None, :])[0])
+            seeds = [k for k in ops.basin_seeds(indices, obj, np.array(self.space.shape),
+                                                self.cfg.basin_radius)
+                     if int(flat[k]) not in self.climbed and int(flat[k]) != best_key]
+            if not seeds:
+                return True
+            k = seeds[0]
+            self.climbed.add(int(flat[k]))
+            self.focus = ops.Best(self.space.dim)
+            self.focus.offer(obj[k], viol[k], self.coords.position_of(indices[k]), indices[k])
+            ok = self.local.climb()
+            self.climbed.add(int(self.space.flat(self.focus.idx[None, :])[0]))
+            self.focus = None
+            if not ok:
+                return False
         return True
 
     def run(self):
