@@ -59,6 +59,7 @@ HI_PSO_METHODS = {
     'recommended': ('recommended', {}),
     'recommended-v1': ('recommended-v1', {}),
     'recommended-v2': ('recommended-v2', {}),
+    'recommended-v3': ('recommended-v3', {}),
     # ablations of the improved variant
     'abl-no-trace': ('improved', {'boundary_trace': False}),
     'abl-no-trace-no-ls': ('improved', {'boundary_trace': False, 'local_search': False}),
@@ -73,10 +74,15 @@ HI_PSO_METHODS = {
     'try-v2-edge': ('recommended-v2', {'slice_interior_edge': True}),
     'try-v2-edge-spread': ('recommended-v2', {'slice_interior_edge': True, 'init': 'spread'}),
     'try-v2-no-interior': ('recommended-v2', {'slice_interior': False}),
-    'try-spread-256': ('recommended', {'spread_draws': 256}),
-    'try-patience-4': ('recommended', {'restart_patience': 4}),
-    'try-particles-12': ('recommended', {'n_particles': 12}),
-    'try-survey-2': ('recommended', {'slice_survey': 2}),
+    'try-spread-256': ('recommended-v3', {'spread_draws': 256}),
+    'try-patience-4': ('recommended-v3', {'restart_patience': 4}),
+    'try-particles-12': ('recommended-v3', {'n_particles': 12}),
+    'try-survey-2': ('recommended-v3', {'slice_survey': 2}),
+    # fifth round (docs/optimizer.md): the number of basin climbs and their radius
+    'try-climbs-2': ('recommended', {'basin_climbs': 2}),
+    'try-climbs-8': ('recommended', {'basin_climbs': 8}),
+    'try-radius-0.15': ('recommended', {'basin_radius': 0.15}),
+    'try-radius-0.35': ('recommended', {'basin_radius': 0.35}),
 }
 MAIN_METHODS = ('recommended', 'hi-pso-improved', 'hi-pso-study', 'pso', 'scipy-de',
                 'pymoo-pso', 'optuna-tpe', 'random')
