@@ -22,6 +22,7 @@ rejected at goal time; the reason goes out on ``~/goal_rejections`` (std_msgs/St
 with the goal's digest) so that the client can print it.
 """
 
+import hashlib
 import json
 import math
 from pathlib import Path
@@ -51,7 +52,7 @@ from rclpy.parameter import parameter_value_to_python
 from std_msgs.msg import String
 
 from .core.errors import Cancelled, RequestError
-from .core.pso import resolve_config
+from .core.pso import resolve_config, swarm_config_digest
 from .jobs import check_budget, check_run_name, make_evaluator, planned_iterations, \
     ProgressTracker, resolve_method, resolve_objective, run_kfold, run_optimize, swarm_overrides
 
@@ -267,12 +268,16 @@ class OptimizerNode(Node):
         return {n: STUDY_DUTY_CYCLES[n] for n in names}
 
     def _pool_path(self, goal, method, cycles, evaluator, params):
-        # derived names carry the twin's code and parameter fingerprints: after a model or a
+        # derived names carry the fingerprints of the twin's code and of the swarm
+        # configuration, and the parameters': after a model change, a redefined variant or a
         # parameter change the same goal starts a new pool instead of resuming an old one
         objective = '' if goal.objective in ('', 'eta_r') else '_' + goal.objective
+        variant = resolve_method(goal.method, allow_pso=False)[2]
+        code = hashlib.sha256((evaluator.code_fingerprint() + swarm_config_digest(
+            variant, swarm_overrides(goal.particles, goal.iterations))).encode()).hexdigest()
         name = goal.run_name or 'kfold_%s%s_%s_p%d_n%d_b%d_s%d_%s_%s' % (
             method, objective, '-'.join(cycles), goal.particles, goal.iterations, goal.budget,
-            goal.seed, evaluator.code_fingerprint()[:8], params.fingerprint()[:8])
+            goal.seed, code[:8], params.fingerprint()[:8])
         folder = Path(self.get_parameter('memory_pool_dir').value).expanduser()
         folder.mkdir(parents=True, exist_ok=True)
         return folder / (check_run_name(name) + '.json')

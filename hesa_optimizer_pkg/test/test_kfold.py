@@ -103,6 +103,23 @@ def test_settings_mismatch_and_cancel(tmp_path):
     assert [g['group'] for g in K.load_pool(path2)['groups']] == ['C1']
 
 
+def test_a_redefined_variant_does_not_resume_its_old_pool(tmp_path, monkeypatch):
+    from dataclasses import replace
+    from hesa_optimizer_pkg.core import pso as P
+    from hesa_optimizer_pkg.core.errors import PoolMismatch
+    path = tmp_path / 'p.json'
+    run(path, variant='recommended')
+    digest = K.load_pool(path)['run']['swarm_config']
+    assert digest == P.swarm_config_digest('recommended', OPTIONS)
+    run(path, variant='recommended')                       # same definition: resumes
+    # a newer release redefines `recommended` (the same name, another default)
+    monkeypatch.setitem(P.VARIANTS, 'recommended',
+                        replace(P.VARIANTS['recommended'], basin_climbs=2))
+    with pytest.raises(PoolMismatch, match='swarm_config'):
+        run(path, variant='recommended')
+    assert K.load_pool(path)['run']['swarm_config'] == digest   # the old pool is kept
+
+
 def test_in_memory_run_and_budget():
     ev = SyntheticEvaluator()
     res = K.kfold_learning(ev, None, cycles=SYNTH_CYCLES, seed=1, budget=150,

@@ -40,7 +40,7 @@ import pandas as pd
 from .errors import Cancelled, PoolCorrupt, PoolMismatch
 from .landscapes import read_sweep
 from .oracle import CountingOracle, CycleOracle, cycles_array
-from .pso import check_objective, hi_pso
+from .pso import check_objective, hi_pso, swarm_config_digest
 from .results import KFoldChoice, KFoldGroup, KFoldResult, KFoldTest
 from .twin import robust_designs, study_cycles, sweep_path
 
@@ -179,6 +179,9 @@ def _run_settings(evaluator, cycles, seed, variant, budget, optimizer_options, l
         'parameters_fingerprint': None if params is None else params.fingerprint(),
         'budget': None if budget is None else int(budget),
         'optimizer_options': {k: _py(v) for k, v in sorted((optimizer_options or {}).items())},
+        # the variant's resolved swarm configuration: a variant redefined by a newer release
+        # (the same name, other defaults) must not resume a pool computed by the old one
+        'swarm_config': swarm_config_digest(variant, optimizer_options),
         'cycles': _cycle_dict(cycles), 'space': space.describe(),
         'damping_bound_ns_per_m': float(evaluator.damping_bound),
         'loop_samples': int(loop_samples),

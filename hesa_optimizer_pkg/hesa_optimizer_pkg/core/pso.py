@@ -34,6 +34,8 @@ exception raised inside it propagates unchanged.  Results: :mod:`.results`.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, replace
+import hashlib
+import json
 from typing import Callable, Dict, List, Mapping, Optional
 
 import numpy as np
@@ -179,6 +181,12 @@ VARIANTS['recommended-v3'] = replace(VARIANTS['recommended-v2'], init='spread',
 #: recommended-v3 with four basin climbs before each restart (fifth round, chosen on the
 #: tuning half; docs/optimizer.md).
 VARIANTS['recommended'] = replace(VARIANTS['recommended-v3'], basin_climbs=4)
+
+
+def swarm_config_digest(variant: str = 'improved', overrides: Optional[Mapping] = None) -> str:
+    """Short digest of a variant's resolved configuration (what a run actually uses)."""
+    cfg = asdict(resolve_config(variant, **dict(overrides or {})))
+    return hashlib.sha256(json.dumps(cfg, sort_keys=True).encode()).hexdigest()[:16]
 
 
 def make_rng(rng=None, seed=None) -> np.random.Generator:
