@@ -267,12 +267,11 @@ class OptimizerNode(Node):
             raise RequestError('k-fold needs at least two cycles (one to learn, one to test)')
         return {n: STUDY_DUTY_CYCLES[n] for n in names}
 
-    def _pool_path(self, goal, method, cycles, evaluator, params):
+    def _pool_path(self, goal, method, variant, cycles, evaluator, params):
         # derived names carry the fingerprints of the twin's code and of the swarm
         # configuration, and the parameters': after a model change, a redefined variant or a
         # parameter change the same goal starts a new pool instead of resuming an old one
         objective = '' if goal.objective in ('', 'eta_r') else '_' + goal.objective
-        variant = resolve_method(goal.method, allow_pso=False)[2]
         code = hashlib.sha256((evaluator.code_fingerprint() + swarm_config_digest(
             variant, swarm_overrides(goal.particles, goal.iterations))).encode()).hexdigest()
         name = goal.run_name or 'kfold_%s%s_%s_p%d_n%d_b%d_s%d_%s_%s' % (
@@ -398,11 +397,11 @@ class OptimizerNode(Node):
             parameters_fingerprint=evaluator.parameters_fingerprint())
 
     def _kfold(self, goal, tracker, params):
-        method = resolve_method(goal.method, allow_pso=False)[0]
+        method, _, variant = resolve_method(goal.method, allow_pso=False)
         cycles = self._kfold_cycles(list(goal.cycles))
         evaluator = make_evaluator(params)
         objective = resolve_objective(goal.objective)
-        pool_path = self._pool_path(goal, method, cycles, evaluator, params)
+        pool_path = self._pool_path(goal, method, variant, cycles, evaluator, params)
         result = run_kfold(evaluator, cycles, method, pool_path, goal.particles, goal.iterations,
                            goal.budget, goal.seed, tracker, objective)
         msg = self._kfold_msg(result, method, cycles, evaluator, objective)

@@ -66,6 +66,11 @@ def init_indices(rng: np.random.Generator, shape: np.ndarray, p: int, init: str)
     return np.minimum((u * shape).astype(np.int64), shape - 1)
 
 
+def unit_index_scale(shape) -> np.ndarray:
+    """Divisors that map candidate indices to unit index coordinates (each dimension [0, 1])."""
+    return np.maximum(np.asarray(shape) - 1, 1).astype(float)
+
+
 def spread_indices(rng: np.random.Generator, shape: np.ndarray, p: int, taken: np.ndarray,
                    k: int = 16) -> np.ndarray:
     """Return p candidate indices spread away from ``taken`` (greedy maximin).
@@ -76,7 +81,7 @@ def spread_indices(rng: np.random.Generator, shape: np.ndarray, p: int, taken: n
     milliseconds, not seconds; distances are then computed as a brute-force search would.
     """
     shape = np.asarray(shape)
-    scale = np.maximum(shape - 1, 1).astype(float)
+    scale = unit_index_scale(shape)
     ref = np.asarray(taken, dtype=float).reshape(-1, len(shape)) / scale
     tree = cKDTree(ref) if len(ref) else None
     chosen = np.zeros((0, len(shape)))
@@ -113,7 +118,7 @@ def basin_seeds(indices: np.ndarray, obj: np.ndarray, shape: np.ndarray, radius:
     top = np.argsort(-obj, kind='stable')[:limit]
     if not len(top):
         return np.zeros(0, dtype=np.int64)
-    scale = np.maximum(np.asarray(shape) - 1, 1).astype(float)
+    scale = unit_index_scale(shape)
     idx, o = indices[top], obj[top]
     u = idx / scale
     d2 = ((u[:, None, :] - u[None, :, :]) ** 2).sum(-1)
