@@ -21,7 +21,10 @@ run with budget B because no method is told its budget.
 Statistics per landscape, column, method and budget (never pooled over columns): exact
 hits (best feasible objective equals the optimum's), near hits within 1e-6 and 1e-5
 (the twin's accuracy is about 1e-6), median and 90th-percentile regret, Wilson 95 %
-intervals, and anytime curves (best-so-far regret against evaluations).
+intervals, and anytime curves (best-so-far regret against evaluations).  A column
+without any feasible design (a sweep re-thresholded below every design's c_pk) is said so
+when it is built and scored against its least-violating design, Deb's optimum: a hit
+reaches that violation, and regret is the violation above it.
 
 Run (from the workspace root, ``source scripts/env.sh``):
 
@@ -158,23 +161,44 @@ def task(args):
     restarts = run_to_budget(method, oracle, seed)
     seconds = time.perf_counter() - t0
 
-    def regret_at(b):
-        best = oracle.best_at(b)
-        if best is None or best.violation > 0:
-            return best, float(opt)
-        return best, max(0.0, float(opt - best.objective))
+    least_violation = float(table.violation[k_opt, m])
+    if least_violation > 0:
+        # no feasible design: the optimum (Deb's rule) is the least-violating design;
+        # regret is the violation above it (no valid design yet: the worst one's), and a
+        # hit is reaching its violation
+        col = table.violation[:, m]
+        worst = float(col[np.isfinite(col)].max()) - least_violation
+
+        def regret_at(b):
+            best = oracle.best_at(b)
+            if best is None or not np.isfinite(best.violation):
+                return best, worst
+            return best, max(0.0, float(best.violation) - least_violation)
+
+        def hits(best, regret):
+            hit = best is not None and regret <= 0
+            return hit, hit, hit
+    else:
+        def regret_at(b):
+            best = oracle.best_at(b)
+            if best is None or best.violation > 0:
+                return best, float(opt)
+            return best, max(0.0, float(opt - best.objective))
+
+        def hits(best, regret):
+            feasible = best is not None and best.violation <= 0
+            return (feasible and best.objective >= opt, feasible and regret <= NEAR[0],
+                    feasible and regret <= NEAR[1])
 
     curve = [regret_at(b)[1] for b in CURVE_POINTS if b <= max(budgets_n)]
     out = []
     for b in budgets_n:
         best, regret = regret_at(b)
-        feasible = best is not None and best.violation <= 0
+        exact, near6, near5 = hits(best, regret)
         out.append({
             'method': method, 'landscape': spec['name'], 'cycle': table.cycle_names[m],
             'trial': trial, 'seed': seed, 'budget': b,
-            'success': bool(feasible and best.objective >= opt),
-            'near_1e-06': bool(feasible and regret <= NEAR[0]),
-            'near_1e-05': bool(feasible and regret <= NEAR[1]),
+            'success': bool(exact), 'near_1e-06': bool(near6), 'near_1e-05': bool(near5),
             'regret': regret, 'best_flat': None if best is None else int(best.key),
             'used': int(min(b, oracle.n_evaluations)), 'restarts': restarts,
             'seconds': seconds, 'curve': curve if b == max(budgets_n) else None})
@@ -355,10 +379,17 @@ def main(argv=None):
             k, opt = table.optimum(m)
             design = table.space.to_catalogue_units(table.space.values(table.space.unflat([k]))[0])
             gap = table.second_best_gap(m)
+            least_violation = float(table.violation[k, m])
             info['cycles'][c] = {'flat': k, 'objective': opt, 'design': design,
-                                 'second_best_gap': gap}
-            print('  %-5s optimum %s objective %.6f (runner-up %.1e below)'
-                  % (c, design, opt, gap))
+                                 'second_best_gap': gap, 'feasible': least_violation <= 0}
+            if least_violation > 0:
+                info['cycles'][c]['least_violation'] = least_violation
+                print('  %-5s NO FEASIBLE DESIGN: scored against the least-violating design '
+                      '%s (violation %.3e; regret = violation above it)'
+                      % (c, design, least_violation))
+            else:
+                print('  %-5s optimum %s objective %.6f (runner-up %.1e below)'
+                      % (c, design, opt, gap))
             tasks += [(mth, spec, m, t, budgets_n) for mth in methods
                       for t in range(args.trials)]
         meta['landscapes'][spec['name']] = info

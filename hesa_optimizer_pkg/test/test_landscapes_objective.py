@@ -43,6 +43,24 @@ def test_synthetic_families_have_interior_optima():
         assert corners == 0, family
 
 
+def test_every_synthetic_instance_of_the_suite_has_a_feasible_design():
+    # interior-nonmonotone-e2 s217's first draw had none (its ellipsoid lies outside the
+    # box): no method could hit it; it is drawn again, every other instance is unchanged
+    for ls in LS.LANDSCAPES.values():
+        if ls.synthetic is not None:
+            table = LS.synthetic_table(*ls.synthetic)
+            assert np.all((table.violation <= 0).any(axis=0)), ls.name
+    table = LS.synthetic_table('interior-nonmonotone', (216, 217, 218))
+    assert table.info['redrawn'] == {'s217': 1}
+    z = LS._unit(table.space)
+    for m, s in enumerate((216, 217, 218)):
+        rng = np.random.default_rng([LS.SYNTHETIC_FAMILIES.index('interior-nonmonotone'), s])
+        f, c, bound = LS._synthetic_column('interior-nonmonotone', z, rng)
+        assert np.array_equal(f, table.objective[:, m]) == (s != 217)
+        if s == 217:
+            assert not np.any(c <= bound)
+
+
 def test_suite_halves_are_disjoint_and_named_in_docs():
     halves = LS.halves()
     assert set(halves['tuning']).isdisjoint(halves['evaluation'])

@@ -257,21 +257,39 @@ def _synthetic_column(family: str, z: np.ndarray, rng: np.random.Generator):
                      % (family, ', '.join(SYNTHETIC_FAMILIES)))
 
 
+#: Draws of one synthetic instance before giving up on a feasible design.
+MAX_SYNTHETIC_DRAWS = 100
+
+
 def synthetic_table(family: str, seeds: Sequence[int],
                     space: Optional[LearningSpace] = None) -> LandscapeTable:
-    """One column per seeded instance of a synthetic family over the catalogue space."""
+    """One column per seeded instance of a synthetic family over the catalogue space.
+
+    An instance whose feasible set misses the catalogue space (an ellipsoid of
+    ``interior-nonmonotone`` centred outside the box) has no optimum to find; it is drawn
+    again from the same generator, so every other instance stays as it was.
+    ``info['redrawn']`` names the instances drawn again and how many times.
+    """
     space = space if space is not None else study_space()
     z = _unit(space)
-    cols = []
+    cols, redrawn = [], {}
     for s in seeds:
         rng = np.random.default_rng([SYNTHETIC_FAMILIES.index(family), int(s)])
-        f, c, bound = _synthetic_column(family, z, rng)
+        for draw in range(MAX_SYNTHETIC_DRAWS):
+            f, c, bound = _synthetic_column(family, z, rng)
+            if np.any(c <= bound):
+                break
+        else:
+            raise ValueError('synthetic %s s%d: no draw of %d has a feasible design'
+                             % (family, s, MAX_SYNTHETIC_DRAWS))
+        if draw:
+            redrawn['s%d' % s] = draw
         cols.append((f, np.maximum(0.0, c / bound - 1.0) if bound > 0 else c))
     obj = np.stack([c[0] for c in cols], 1)
     viol = np.stack([c[1] for c in cols], 1)
     return LandscapeTable('syn-' + family, space, ['s%d' % s for s in seeds], obj, viol,
-                          np.ones_like(obj, dtype=bool), {'family': family,
-                                                          'seeds': list(seeds)})
+                          np.ones_like(obj, dtype=bool),
+                          {'family': family, 'seeds': list(seeds), 'redrawn': redrawn})
 
 
 # ----------------------------------------------------------------------------

@@ -1,0 +1,76 @@
+"""benchmarks/optimizer_benchmark.py on a real sweep file, end to end (its CLI and its JSON)."""
+
+import importlib.util
+import json
+from pathlib import Path
+
+from hesa_optimizer_pkg.core import landscapes as LS
+from hesa_optimizer_pkg.core.twin import load_parameters, run_sweep
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope='module')
+def bench():
+    spec = importlib.util.spec_from_file_location(
+        'optimizer_benchmark', ROOT / 'benchmarks' / 'optimizer_benchmark.py')
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.fixture(scope='module')
+def sweep_file(tmp_path_factory):
+    """A real sweep of every 997th catalogue design on C2 (the rest count as invalid)."""
+    from hesa_twin_pkg.core.catalogue import learning_space_grid
+    params = load_parameters()
+    df = run_sweep(params, ['C2'], None, progress=False, designs=learning_space_grid()[::997])
+    path = tmp_path_factory.mktemp('sweep') / 's.parquet'
+    LS.write_sweep(df, path, params.fingerprint())
+    return path, df
+
+
+def _run(bench, tmp_path, sweep, trials, *extra):
+    out = tmp_path / 'b.json'
+    assert bench.main(['--sweep', str(sweep), '--trials', str(trials), '--output', str(out),
+                       *extra]) == 0
+    return json.loads(out.read_text())
+
+
+def test_a_sweep_column_is_scored_against_its_exhaustive_optimum(bench, sweep_file, tmp_path):
+    path, df = sweep_file
+    data = _run(bench, tmp_path, path, 2, '--methods', 'random', '--budgets', '100')
+    cyc = data['meta']['landscapes']['s']['cycles']['C2']
+    feasible = df[df['feasible'] & df['valid']]
+    assert cyc['feasible'] and cyc['objective'] == pytest.approx(feasible['eta_r'].max())
+    # random search with the whole space as budget evaluates every design: always a hit
+    records = [r for r in data['records'] if r['budget'] == data['meta']['budgets'][0]]
+    assert len(records) == 2 and all(r['success'] and r['regret'] == 0 for r in records)
+    row = data['summary'][0]
+    assert row['cycles']['C2']['rate'] == 1.0 and row['cycles']['C2']['near_1e-05_rate'] == 1.0
+
+
+def test_a_column_without_feasible_design_is_scored_by_least_violation(bench, sweep_file,
+                                                                       tmp_path, capsys):
+    path, df = sweep_file
+    bound = 0.5 * float(df.loc[df['valid'], 'c_pk_ns_per_m'].min())   # every design infeasible
+    least = float(df.loc[df['valid'], 'c_pk_ns_per_m'].min()) / bound - 1.0
+    # the whole space as budget: random search evaluates every design, a hit
+    data = _run(bench, tmp_path, path, 1, '--methods', 'random', '--budgets', '100',
+                '--damping-bound', str(bound))
+    assert 'NO FEASIBLE DESIGN' in capsys.readouterr().out
+    cyc = data['meta']['landscapes']['s']['cycles']['C2']
+    assert not cyc['feasible'] and cyc['least_violation'] == pytest.approx(least)
+    (record,) = data['records']
+    assert record['success'] and record['near_1e-05'] and record['regret'] == 0
+    # small budgets: hits are exactly the runs that reach the least violation, and the
+    # regret of a run that saw no valid design yet is finite (the worst valid design's)
+    data = _run(bench, tmp_path, path, 3, '--methods', 'recommended,random', '--budgets',
+                '0.05,0.5', '--damping-bound', str(bound))
+    assert data['records']
+    for r in data['records']:
+        assert np.isfinite(r['regret']) and r['regret'] >= 0
+        assert r['success'] == r['near_1e-06'] == r['near_1e-05'] == (r['regret'] == 0)
+        assert all(np.isfinite(c) for c in r['curve'] or [])
