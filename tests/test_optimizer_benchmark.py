@@ -23,7 +23,7 @@ def bench():
 
 @pytest.fixture(scope='module')
 def sweep_file(tmp_path_factory):
-    """A real sweep of every 997th catalogue design on C2 (the rest count as invalid)."""
+    """Sweep every 997th catalogue design on C2 (the rest count as invalid)."""
     from hesa_twin_pkg.core.catalogue import learning_space_grid
     params = load_parameters()
     df = run_sweep(params, ['C2'], None, progress=False, designs=learning_space_grid()[::997])
