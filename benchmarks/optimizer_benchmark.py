@@ -63,6 +63,7 @@ HI_PSO_METHODS = {
     'recommended-v1': ('recommended-v1', {}),
     'recommended-v2': ('recommended-v2', {}),
     'recommended-v3': ('recommended-v3', {}),
+    'recommended-v4': ('recommended-v4', {}),
     # ablations of the improved variant
     'abl-no-trace': ('improved', {'boundary_trace': False}),
     'abl-no-trace-no-ls': ('improved', {'boundary_trace': False, 'local_search': False}),
@@ -82,10 +83,13 @@ HI_PSO_METHODS = {
     'try-particles-12': ('recommended-v3', {'n_particles': 12}),
     'try-survey-2': ('recommended-v3', {'slice_survey': 2}),
     # fifth round (docs/optimizer.md): the number of basin climbs and their radius
-    'try-climbs-2': ('recommended', {'basin_climbs': 2}),
-    'try-climbs-8': ('recommended', {'basin_climbs': 8}),
-    'try-radius-0.15': ('recommended', {'basin_radius': 0.15}),
-    'try-radius-0.35': ('recommended', {'basin_radius': 0.35}),
+    'try-climbs-2': ('recommended-v4', {'basin_climbs': 2}),
+    'try-climbs-8': ('recommended-v4', {'basin_climbs': 8}),
+    'try-radius-0.15': ('recommended-v4', {'basin_radius': 0.15}),
+    'try-radius-0.35': ('recommended-v4', {'basin_radius': 0.35}),
+    # sixth round: the survey's miss limit (16 adopted)
+    'try-miss-4': ('recommended', {'survey_miss_limit': 4}),
+    'try-miss-8': ('recommended', {'survey_miss_limit': 8}),
 }
 MAIN_METHODS = ('recommended', 'hi-pso-improved', 'hi-pso-study', 'pso', 'scipy-de',
                 'pymoo-pso', 'optuna-tpe', 'random')

@@ -32,8 +32,12 @@ CASES = (
     ('spread-budget', 'hi-pso', 'recommended-v3', 400, {}),
     ('spread-small', 'hi-pso', 'recommended-v3', 250, {'n_particles': 6}),
     # recorded when basin climbs became part of `recommended` (2026-12-13, fifth round)
-    ('basin-budget', 'hi-pso', 'recommended', 400, {}),
-    ('basin-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
+    ('basin-budget', 'hi-pso', 'recommended-v4', 400, {}),
+    ('basin-small', 'hi-pso', 'recommended-v4', 250, {'n_particles': 6}),
+    # recorded when the survey's miss limit became part of `recommended` (2026-12-13,
+    # sixth round)
+    ('miss-budget', 'hi-pso', 'recommended', 400, {}),
+    ('miss-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
 )
 SEEDS = (0, 1, 7)
 

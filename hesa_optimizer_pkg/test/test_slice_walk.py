@@ -149,3 +149,65 @@ def test_the_slice_survey_finds_the_basin_a_slice_climb_cannot_reach(survey):
     assert eng.local.walk()
     assert (eng.best.obj == best) == bool(survey)
     assert oracle.n_evaluations < 0.2 * table.space.size
+
+
+def _few_feasible_slices_table(space, feasible_slices):
+    """Build the staircase, feasible only in the given (bore, displacement) slices."""
+    b, d, g, k = np.meshgrid(*[np.arange(n) for n in SHAPE], indexing='ij')
+    coupling = (g + 1.0) * (k + 1.0) * SCALE[b, d] * 0.4
+    objective = 0.5 + 1e-3 * coupling / BOUND + 1e-4 * (b + d)   # far slices are better
+    violation = np.maximum(0.0, coupling / BOUND - 1.0)
+    open_slice = np.zeros(SHAPE[:2], bool)
+    for s in feasible_slices:
+        open_slice[s] = True
+    violation = np.where(open_slice[b, d], violation, violation + 1.0)
+    return orc.TableOracle(space, objective.ravel(), violation.ravel(),
+                           np.ones(objective.size, bool))
+
+
+@pytest.mark.parametrize('limit', [0, 3])
+def test_the_survey_stops_after_its_miss_limit_of_slices_without_a_feasible_design(limit):
+    # slices by distance from the target's (0, 0): (0, 1) and (1, 0) feasible, then the
+    # three at distance 2 are not, ..., the far (2, 3) is feasible (and best)
+    table = _few_feasible_slices_table(_space(), [(0, 0), (0, 1), (1, 0), (2, 3)])
+    oracle = orc.CountingOracle(table)
+    eng = _engine(oracle, survey_miss_limit=limit)
+    start = _slice_best(table, (0, 0))
+    obj, viol, _, _ = oracle.evaluate(start[None, :])
+    eng.best.offer(obj[0], viol[0], eng.coords.position_of(start), start)
+    probes = []
+    line_best = eng.local._line_best
+    eng.local._line_best = lambda pos, i, d: probes.append(tuple(pos[:2])) or line_best(
+        pos, i, d)
+    found = eng.local._survey_slices((2, 3, 1), [0, 1])
+    slices = [tuple(int(v) for v in p[:2]) for p in found]
+    if limit:
+        # the three feasible slices nearest first, then three misses in a row: stop
+        assert sorted(slices) == [(0, 0), (0, 1), (1, 0)]
+        assert len(probes) == 6
+    else:
+        assert sorted(slices) == [(0, 0), (0, 1), (1, 0), (2, 3)] and slices[0] == (2, 3)
+        assert len(probes) == 12
+
+
+def test_the_miss_limit_leaves_the_budget_to_the_search_on_a_small_feasible_set():
+    # syn-interior-nonmonotone-t3 s13 (tuning half): 0.4 % of the space feasible; the full
+    # survey spent about 440 of 826 evaluations on lines without a feasible design
+    from hesa_optimizer_pkg.core import landscapes as LS
+    table = LS.synthetic_table('interior-nonmonotone', [13])
+    k, _ = table.optimum(0)
+    hits = {}
+    for variant in ('recommended', 'recommended-v4'):
+        hits[variant] = 0
+        for seed in range(10):
+            oracle = orc.CountingOracle(table.oracle(0), budget=826)
+            P.hi_pso(oracle, variant=variant, seed=seed)
+            hits[variant] += oracle.best_at(826).key == k
+    # measured 10 against 3
+    assert hits['recommended'] >= hits['recommended-v4'] + 4, hits
+
+
+def test_a_negative_miss_limit_is_refused():
+    from hesa_optimizer_pkg.core.errors import RequestError
+    with pytest.raises(RequestError, match='survey_miss_limit'):
+        P.resolve_config('recommended', survey_miss_limit=-1)

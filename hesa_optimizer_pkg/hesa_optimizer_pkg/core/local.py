@@ -297,6 +297,7 @@ class LocalPhases:
         far = np.abs(combos - center[slice_dims]).sum(axis=1)
         found = []
         probed = {}                  # slice -> long-dimension index its probe ended at
+        misses = 0                   # probes in a row without a feasible design
         for combo in combos[np.argsort(far, kind='stable')]:
             key = ('walk', d) + tuple(int(c) for c in combo)
             if key in self.polished:
@@ -315,6 +316,11 @@ class LocalPhases:
                 pos[long_dim] = q
                 obj, viol, _, _ = eng.evaluate(pos[None, :])
                 found.append((float(obj[0]), float(viol[0]), pos.copy()))
+                misses = 0
+            else:
+                misses += 1
+                if misses == self.cfg.survey_miss_limit:
+                    break
         found.sort(key=lambda t: (t[1] > 0, -t[0]))
         return [pos for _, _, pos in found]
 

@@ -115,6 +115,10 @@ class SwarmConfig:
     slice_interior_edge: bool = False
     #: the survey starts each slice's probe from the nearest probed slice's answer
     survey_warm_start: bool = False
+    #: the survey stops after this many slices in a row (nearest first) whose probe found
+    #: no feasible design: past the edge of a small feasible set, the remaining slices
+    #: would only spend the budget (0: survey every slice)
+    survey_miss_limit: int = 0
     #: with init='spread': uniform draws per restart particle, the farthest one kept
     spread_draws: int = 64
     #: before each restart, climb from this many *basin seeds* not climbed before: evaluated
@@ -133,6 +137,8 @@ class SwarmConfig:
             raise RequestError("init must be 'uniform', 'lhs', 'alternate' or 'spread'")
         if self.spread_draws < 1:
             raise RequestError('spread_draws must be positive')
+        if self.survey_miss_limit < 0:
+            raise RequestError('survey_miss_limit must be zero (no limit) or positive')
         if self.basin_climbs < 0:
             raise RequestError('basin_climbs must be zero or positive')
         if not 0 < self.basin_radius <= 2:
@@ -178,9 +184,12 @@ VARIANTS['recommended-v2'] = replace(VARIANTS['recommended-v1'], slice_walk=True
 VARIANTS['recommended-v3'] = replace(VARIANTS['recommended-v2'], init='spread',
                                      slice_interior_edge=True, survey_warm_start=True,
                                      slice_survey=3)
-#: recommended-v3 with four basin climbs before each restart (fifth round, chosen on the
-#: tuning half; docs/optimizer.md).
-VARIANTS['recommended'] = replace(VARIANTS['recommended-v3'], basin_climbs=4)
+#: recommended-v3 with four basin climbs before each restart (fifth round), kept for
+#: comparison.
+VARIANTS['recommended-v4'] = replace(VARIANTS['recommended-v3'], basin_climbs=4)
+#: recommended-v4 whose slice survey stops after 16 slices in a row without a feasible
+#: design (sixth round, chosen on the tuning half; docs/optimizer.md).
+VARIANTS['recommended'] = replace(VARIANTS['recommended-v4'], survey_miss_limit=16)
 
 
 def swarm_config_digest(variant: str = 'improved', overrides: Optional[Mapping] = None) -> str:
