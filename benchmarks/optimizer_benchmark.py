@@ -87,9 +87,14 @@ HI_PSO_METHODS = {
     'try-climbs-8': ('recommended-v4', {'basin_climbs': 8}),
     'try-radius-0.15': ('recommended-v4', {'basin_radius': 0.15}),
     'try-radius-0.35': ('recommended-v4', {'basin_radius': 0.35}),
-    # sixth round: the survey's miss limit (16 adopted)
-    'try-miss-4': ('recommended', {'survey_miss_limit': 4}),
-    'try-miss-8': ('recommended', {'survey_miss_limit': 8}),
+    # sixth round (docs/optimizer.md): the survey's miss limit, the basin seed pool and the
+    # number of climbs (recommended = v4 + limit 16 + pool 2,000 + 16 climbs)
+    'try-miss-4': ('recommended-v4', {'survey_miss_limit': 4}),
+    'try-miss-8': ('recommended-v4', {'survey_miss_limit': 8}),
+    'try-miss-16': ('recommended-v4', {'survey_miss_limit': 16}),
+    'try-pool-2000': ('recommended-v4', {'survey_miss_limit': 16, 'basin_pool': 2000}),
+    'try-pool-2000-climbs-8': ('recommended-v4', {'survey_miss_limit': 16, 'basin_pool': 2000,
+                                                  'basin_climbs': 8}),
 }
 MAIN_METHODS = ('recommended', 'hi-pso-improved', 'hi-pso-study', 'pso', 'scipy-de',
                 'pymoo-pso', 'optuna-tpe', 'random')

@@ -34,10 +34,10 @@ CASES = (
     # recorded when basin climbs became part of `recommended` (2026-12-13, fifth round)
     ('basin-budget', 'hi-pso', 'recommended-v4', 400, {}),
     ('basin-small', 'hi-pso', 'recommended-v4', 250, {'n_particles': 6}),
-    # recorded when the survey's miss limit became part of `recommended` (2026-12-13,
-    # sixth round)
-    ('miss-budget', 'hi-pso', 'recommended', 400, {}),
-    ('miss-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
+    # recorded when the survey's miss limit, the basin seed pool and 16 climbs became part
+    # of `recommended` (2026-12-13, sixth round)
+    ('pool-budget', 'hi-pso', 'recommended', 400, {}),
+    ('pool-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
 )
 SEEDS = (0, 1, 7)
 

@@ -87,6 +87,18 @@ def test_basin_seeds_equal_the_definition_checked_against_every_design():
         limit = int(data.integers(1, 300))
         got = ops.basin_seeds(indices, obj, shape, 0.25, limit=limit)
         assert list(got) == _seeds_brute_force(indices, obj, shape, 0.25, limit), case
+    # dense clusters (dozens of designs within the radius of each other, as around the
+    # bumps a long run has climbed) and pools larger than the nearest neighbours looked at
+    for case in range(30):
+        centres = data.integers(0, shape, size=(int(data.integers(1, 5)), 4))
+        spread = np.array([1, 2, 12, 3]) * int(data.integers(1, 3))
+        pts = centres[data.integers(0, len(centres), 1500)] + data.integers(
+            -spread, spread + 1, size=(1500, 4))
+        pts = np.unique(np.clip(pts, 0, shape - 1), axis=0)
+        obj = np.round(data.random(len(pts)), int(data.integers(1, 4)))
+        limit = int(data.integers(50, 2000))
+        got = ops.basin_seeds(pts, obj, shape, 0.25, limit=limit)
+        assert list(got) == _seeds_brute_force(pts, obj, shape, 0.25, limit), case
 
 
 def test_a_climb_reaches_the_top_of_a_smooth_bump_for_a_few_evaluations():
@@ -139,7 +151,7 @@ def test_without_climbs_the_restart_does_not_climb():
 
 
 @pytest.mark.parametrize('field, bad', [('basin_climbs', -1), ('basin_radius', 0.0),
-                                        ('basin_radius', 2.5)])
+                                        ('basin_radius', 2.5), ('basin_pool', 0)])
 def test_bad_basin_settings_are_refused(field, bad):
     with pytest.raises(RequestError, match=field):
         P.SwarmConfig(**{field: bad})
@@ -158,6 +170,29 @@ def test_on_multimodal_instances_the_climbs_hit_more_often():
         for climbs in hits:
             for seed in range(10):
                 oracle = orc.CountingOracle(table.oracle(0), budget=826)
-                r = P.hi_pso(oracle, variant='recommended', seed=seed, basin_climbs=climbs)
+                r = P.hi_pso(oracle, variant='recommended-v4', seed=seed,
+                             basin_climbs=climbs)
                 hits[climbs] += int(table.space.flat(r.best_indices[None, :])[0]) == k_opt
     assert hits[4] >= hits[0] + 6, hits
+
+
+def test_seeds_from_the_whole_pool_find_the_bumps_a_swarm_touched_low_on_their_slope():
+    """Seeds among 2,000 designs (``recommended``) against the 200 best (``recommended-v4``).
+
+    ``syn-multimodal-t3`` s30, s32, s46, s47 (tuning half), where the winning bump's best
+    evaluated design ranked below the other bumps' 200 best: measured 26 of 40 against 12
+    (13 with the sixth round's other settings and the old pool); the test asks for 8 more.
+    """
+    hits = {'recommended': 0, 'recommended-v4': 0, 'pool-200': 0}
+    for s in (30, 32, 46, 47):
+        table = LS.synthetic_table('multimodal', [s])
+        k_opt, _ = table.optimum(0)
+        for name in hits:
+            variant, overrides = (('recommended', {'basin_pool': 200}) if name == 'pool-200'
+                                  else (name, {}))
+            for seed in range(10):
+                oracle = orc.CountingOracle(table.oracle(0), budget=826)
+                P.hi_pso(oracle, variant=variant, seed=seed, **overrides)
+                hits[name] += oracle.best_at(826).key == k_opt
+    assert hits['recommended'] >= hits['recommended-v4'] + 8, hits
+    assert hits['recommended'] >= hits['pool-200'] + 8, hits

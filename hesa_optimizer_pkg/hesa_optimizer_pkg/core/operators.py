@@ -101,6 +101,10 @@ def spread_indices(rng: np.random.Generator, shape: np.ndarray, p: int, taken: n
     return np.array(out, dtype=np.int64)
 
 
+#: nearest neighbours looked at first for a better design (the rest only when all are near)
+_SEED_NEIGHBOURS = 16
+
+
 def basin_seeds(indices: np.ndarray, obj: np.ndarray, shape: np.ndarray, radius: float,
                 limit: int = 200) -> np.ndarray:
     """Rows of ``indices`` with no better design nearby, best first.
@@ -110,8 +114,9 @@ def basin_seeds(indices: np.ndarray, obj: np.ndarray, shape: np.ndarray, radius:
     than ``radius`` in unit index coordinates (every dimension scaled to [0, 1]) or one
     candidate step in every dimension (the Moore neighbourhood, which matters where a
     dimension has so few candidates that one step is longer than the radius).  Only the
-    ``limit`` best designs are examined; every design better than one of them is among
-    them, so the test needs those ``limit`` designs only, however many were evaluated.
+    ``limit`` best designs are examined (every design better than one of them is among
+    them, so each verdict is exact; seeds further down are not returned).  Near pairs come
+    from a KD-tree, so a pool of thousands costs milliseconds.
     """
     indices = np.asarray(indices).reshape(-1, len(shape))
     obj = np.asarray(obj, dtype=float)
@@ -121,10 +126,26 @@ def basin_seeds(indices: np.ndarray, obj: np.ndarray, shape: np.ndarray, radius:
     scale = unit_index_scale(shape)
     idx, o = indices[top], obj[top]
     u = idx / scale
-    d2 = ((u[:, None, :] - u[None, :, :]) ** 2).sum(-1)
-    moore = np.abs(idx[:, None, :] - idx[None, :, :]).max(-1) <= 1
-    near = (d2 <= radius ** 2 * (1 + 1e-12)) | moore
-    beaten = np.any(near & (o[None, :] > o[:, None]), axis=1)
+    # every Moore neighbour lies within the unit-coordinate length of one step per dimension
+    reach = max(radius, float(np.sqrt((1.0 / scale ** 2).sum()))) * (1 + 1e-9)
+    n = len(top)
+    k = min(n, _SEED_NEIGHBOURS)
+    _, nb = cKDTree(u).query(u, k=k, distance_upper_bound=reach)
+    nb = np.asarray(nb).reshape(n, k)
+    found = nb < n                       # the k nearest within reach (self included)
+    nbc = np.where(found, nb, 0)
+
+    def near(i, j):
+        d2 = ((u[j] - u[i]) ** 2).sum(-1)
+        return (d2 <= radius ** 2 * (1 + 1e-12)) | (np.abs(idx[j] - idx[i]).max(-1) <= 1)
+
+    rows = np.arange(n)[:, None]
+    beaten = np.any(found & near(rows, nbc) & (o[nbc] > o[:, None]), axis=1)
+    # all k nearest within reach and none better: a better one may be farther; check every
+    # better design (o is sorted: they come first)
+    for i in np.flatnonzero(~beaten & found[:, -1]):
+        better = np.arange(int(np.searchsorted(-o, -o[i], side='left')))
+        beaten[i] = bool(np.any(near(i, better)))
     return top[~beaten].astype(np.int64)
 
 

@@ -127,6 +127,9 @@ class SwarmConfig:
     #: The tops of bumps a swarm flew over are reached for a few evaluations each.
     basin_climbs: int = 0
     basin_radius: float = 0.25
+    #: basin seeds are looked for among this many best evaluated feasible designs (a bump
+    #: the swarm touched only on its lower slope ranks below the other bumps' designs)
+    basin_pool: int = 200
 
     def __post_init__(self):
         if self.memory not in ('iteration', 'personal'):
@@ -141,6 +144,8 @@ class SwarmConfig:
             raise RequestError('survey_miss_limit must be zero (no limit) or positive')
         if self.basin_climbs < 0:
             raise RequestError('basin_climbs must be zero or positive')
+        if self.basin_pool < 1:
+            raise RequestError('basin_pool must be positive')
         if not 0 < self.basin_radius <= 2:
             raise RequestError('basin_radius must be in (0, 2] (unit index coordinates)')
         if self.descent not in ('moore', 'coordinate'):
@@ -188,8 +193,10 @@ VARIANTS['recommended-v3'] = replace(VARIANTS['recommended-v2'], init='spread',
 #: comparison.
 VARIANTS['recommended-v4'] = replace(VARIANTS['recommended-v3'], basin_climbs=4)
 #: recommended-v4 whose slice survey stops after 16 slices in a row without a feasible
-#: design (sixth round, chosen on the tuning half; docs/optimizer.md).
-VARIANTS['recommended'] = replace(VARIANTS['recommended-v4'], survey_miss_limit=16)
+#: design, with 16 basin climbs per restart from seeds among the 2,000 best designs
+#: (sixth round, chosen on the tuning half; docs/optimizer.md).
+VARIANTS['recommended'] = replace(VARIANTS['recommended-v4'], survey_miss_limit=16,
+                                  basin_pool=2000, basin_climbs=16)
 
 
 def swarm_config_digest(variant: str = 'improved', overrides: Optional[Mapping] = None) -> str:
@@ -404,7 +411,7 @@ class Engine:
             best_key = None if self.best.idx is None else int(
                 self.space.flat(self.best.idx[None, :])[0])
             seeds = [k for k in ops.basin_seeds(indices, obj, np.array(self.space.shape),
-                                                self.cfg.basin_radius)
+                                                self.cfg.basin_radius, self.cfg.basin_pool)
                      if int(flat[k]) not in self.climbed and int(flat[k]) != best_key]
             if not seeds:
                 return True
