@@ -335,6 +335,8 @@ _EVALUATION_SEEDS = (100, 101, 102)
 _FIFTH_TUNING_SEEDS = tuple(range(10, 30))
 _FIFTH_MULTIMODAL_SEEDS = tuple(range(10, 60))
 _FIFTH_EVALUATION_SEEDS = tuple(range(200, 220))
+#: sixth round: fresh evaluation instances, defined before the round's evaluation run
+_SIXTH_EVALUATION_SEEDS = tuple(range(300, 320))
 
 LANDSCAPES: Dict[str, Landscape] = {ls.name: ls for ls in (
     # --- tuning half ---
@@ -475,6 +477,26 @@ LANDSCAPES: Dict[str, Landscape] = {ls.name: ls for ls in (
               '4.5e5 Pa, R_ex = 50 Ohm, c+ = 1.75e4 N s/m',
               overrides={'hpa_precharge_pressure_pa': 4.5e5, 'external_resistance_ohm': 50.0},
               damping_bound=1.75e4),
+    # held out in the sixth round (h10-h12 of docs/optimizer.md, run once, never tuned on)
+    Landscape('twin-rex-40-bound-1.35e4', 'evaluation', 'R_ex = 40 Ohm, c+ = 1.35e4 N s/m',
+              overrides={'external_resistance_ohm': 40.0}, damping_bound=1.35e4),
+    Landscape('twin-gear-motor-hpa-p0-3.5e5-bound-1.5e4', 'evaluation', 'gear-motor preset, '
+              'HPA pre-charge 3.5e5 Pa, c+ = 1.5e4 N s/m',
+              overrides={'preset': 'gear-motor', 'hpa_precharge_pressure_pa': 3.5e5},
+              damping_bound=1.5e4),
+    Landscape('twin-pipe-2.5m-hpa-v0-0.3l-rex-18-bound-1.9e4', 'evaluation', 'pipe 2.5 m, '
+              'HPA volume 0.3 l, R_ex = 18 Ohm, c+ = 1.9e4 N s/m',
+              overrides={'pipe_length_m': 2.5, 'hpa_volume_m3': 0.3e-3,
+                         'external_resistance_ohm': 18.0}, damping_bound=1.9e4),
+    # sixth round: fresh instances, defined before the round's first evaluation run
+    Landscape('syn-interior-monotone-e3', 'evaluation', 'as the tuning family, seeds '
+              '300-319', synthetic=('interior-monotone', _SIXTH_EVALUATION_SEEDS)),
+    Landscape('syn-interior-nonmonotone-e3', 'evaluation', 'as the tuning family, seeds '
+              '300-319', synthetic=('interior-nonmonotone', _SIXTH_EVALUATION_SEEDS)),
+    Landscape('syn-multimodal-e3', 'evaluation', 'as the tuning family, seeds 300-319',
+              synthetic=('multimodal', _SIXTH_EVALUATION_SEEDS)),
+    Landscape('syn-plateau-e3', 'evaluation', 'as the tuning family, seeds 300-319',
+              synthetic=('plateau', _SIXTH_EVALUATION_SEEDS)),
 )}
 
 
