@@ -338,6 +338,13 @@ _FIFTH_EVALUATION_SEEDS = tuple(range(200, 220))
 #: sixth round: fresh evaluation instances, defined before the round's evaluation run
 _SIXTH_EVALUATION_SEEDS = tuple(range(300, 320))
 
+
+def _synthetic_instances(tag: str, half: str, seeds: Tuple[int, ...], which: str):
+    """One landscape per synthetic family (``syn-<family>-<tag>``), the same seeds each."""
+    return [Landscape('syn-%s-%s' % (family, tag), half, 'as the tuning family, ' + which,
+                      synthetic=(family, seeds)) for family in SYNTHETIC_FAMILIES]
+
+
 LANDSCAPES: Dict[str, Landscape] = {ls.name: ls for ls in (
     # --- tuning half ---
     Landscape('twin-default', 'tuning', 'the twin as packaged, study cycles C1..C6'),
@@ -426,14 +433,7 @@ LANDSCAPES: Dict[str, Landscape] = {ls.name: ls for ls in (
                                       'B3': (0.025, 1.2)}),
     Landscape('twin-eta-load', 'evaluation', 'objective eta_load (energy to the load), '
               'default twin', objective='eta_load'),
-    Landscape('syn-interior-monotone-e', 'evaluation', 'as the tuning family, other '
-              'instances', synthetic=('interior-monotone', _EVALUATION_SEEDS)),
-    Landscape('syn-interior-nonmonotone-e', 'evaluation', 'as the tuning family, other '
-              'instances', synthetic=('interior-nonmonotone', _EVALUATION_SEEDS)),
-    Landscape('syn-multimodal-e', 'evaluation', 'as the tuning family, other instances',
-              synthetic=('multimodal', _EVALUATION_SEEDS)),
-    Landscape('syn-plateau-e', 'evaluation', 'as the tuning family, other instances',
-              synthetic=('plateau', _EVALUATION_SEEDS)),
+    *_synthetic_instances('e', 'evaluation', _EVALUATION_SEEDS, 'other instances'),
     # held out in the third round (built with hesa sweep --params, never tuned on)
     Landscape('twin-rex-30-bound-1.3e4', 'evaluation', 'R_ex = 30 Ohm, c+ = 1.3e4 N s/m',
               overrides={'external_resistance_ohm': 30.0}, damping_bound=1.3e4),
@@ -456,14 +456,7 @@ LANDSCAPES: Dict[str, Landscape] = {ls.name: ls for ls in (
               damping_bound=2.0e4),
     # fifth round: fresh instances of every synthetic family, defined before the round's
     # tuning and first run for its report
-    Landscape('syn-interior-monotone-e2', 'evaluation', 'as the tuning family, seeds '
-              '200-219', synthetic=('interior-monotone', _FIFTH_EVALUATION_SEEDS)),
-    Landscape('syn-interior-nonmonotone-e2', 'evaluation', 'as the tuning family, seeds '
-              '200-219', synthetic=('interior-nonmonotone', _FIFTH_EVALUATION_SEEDS)),
-    Landscape('syn-multimodal-e2', 'evaluation', 'as the tuning family, seeds 200-219',
-              synthetic=('multimodal', _FIFTH_EVALUATION_SEEDS)),
-    Landscape('syn-plateau-e2', 'evaluation', 'as the tuning family, seeds 200-219',
-              synthetic=('plateau', _FIFTH_EVALUATION_SEEDS)),
+    *_synthetic_instances('e2', 'evaluation', _FIFTH_EVALUATION_SEEDS, 'seeds 200-219'),
     # held out in the fifth round (h7-h9 of docs/optimizer.md, run once, never tuned on)
     Landscape('twin-rex-12-pipe-4m-bound-1.6e4', 'evaluation', 'R_ex = 12 Ohm, pipe 4 m, '
               'c+ = 1.6e4 N s/m',
@@ -489,14 +482,7 @@ LANDSCAPES: Dict[str, Landscape] = {ls.name: ls for ls in (
               overrides={'pipe_length_m': 2.5, 'hpa_volume_m3': 0.3e-3,
                          'external_resistance_ohm': 18.0}, damping_bound=1.9e4),
     # sixth round: fresh instances, defined before the round's first evaluation run
-    Landscape('syn-interior-monotone-e3', 'evaluation', 'as the tuning family, seeds '
-              '300-319', synthetic=('interior-monotone', _SIXTH_EVALUATION_SEEDS)),
-    Landscape('syn-interior-nonmonotone-e3', 'evaluation', 'as the tuning family, seeds '
-              '300-319', synthetic=('interior-nonmonotone', _SIXTH_EVALUATION_SEEDS)),
-    Landscape('syn-multimodal-e3', 'evaluation', 'as the tuning family, seeds 300-319',
-              synthetic=('multimodal', _SIXTH_EVALUATION_SEEDS)),
-    Landscape('syn-plateau-e3', 'evaluation', 'as the tuning family, seeds 300-319',
-              synthetic=('plateau', _SIXTH_EVALUATION_SEEDS)),
+    *_synthetic_instances('e3', 'evaluation', _SIXTH_EVALUATION_SEEDS, 'seeds 300-319'),
 )}
 
 
