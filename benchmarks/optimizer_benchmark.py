@@ -64,6 +64,7 @@ HI_PSO_METHODS = {
     'recommended-v2': ('recommended-v2', {}),
     'recommended-v3': ('recommended-v3', {}),
     'recommended-v4': ('recommended-v4', {}),
+    'recommended-v5': ('recommended-v5', {}),
     # ablations of the improved variant
     'abl-no-trace': ('improved', {'boundary_trace': False}),
     'abl-no-trace-no-ls': ('improved', {'boundary_trace': False, 'local_search': False}),
@@ -95,6 +96,8 @@ HI_PSO_METHODS = {
     'try-pool-2000': ('recommended-v4', {'survey_miss_limit': 16, 'basin_pool': 2000}),
     'try-pool-2000-climbs-8': ('recommended-v4', {'survey_miss_limit': 16, 'basin_pool': 2000,
                                                   'basin_climbs': 8}),
+    # seventh round (docs/optimizer.md): neighbour-slice probes (recommended = v5 + probes)
+    'try-probe': ('recommended-v5', {'slice_probe_neighbours': True}),
 }
 MAIN_METHODS = ('recommended', 'hi-pso-improved', 'hi-pso-study', 'pso', 'scipy-de',
                 'pymoo-pso', 'optuna-tpe', 'random')

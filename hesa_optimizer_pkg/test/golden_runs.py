@@ -36,8 +36,12 @@ CASES = (
     ('basin-small', 'hi-pso', 'recommended-v4', 250, {'n_particles': 6}),
     # recorded when the survey's miss limit, the basin seed pool and 16 climbs became part
     # of `recommended` (2026-12-13, sixth round)
-    ('pool-budget', 'hi-pso', 'recommended', 400, {}),
-    ('pool-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
+    ('pool-budget', 'hi-pso', 'recommended-v5', 400, {}),
+    ('pool-small', 'hi-pso', 'recommended-v5', 250, {'n_particles': 6}),
+    # recorded when the neighbour-slice probes became part of `recommended` (2026-12-13,
+    # seventh round)
+    ('probe-budget', 'hi-pso', 'recommended', 400, {}),
+    ('probe-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
 )
 SEEDS = (0, 1, 7)
 

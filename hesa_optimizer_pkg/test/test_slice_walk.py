@@ -211,3 +211,74 @@ def test_a_negative_miss_limit_is_refused():
     from hesa_optimizer_pkg.core.errors import RequestError
     with pytest.raises(RequestError, match='survey_miss_limit'):
         P.resolve_config('recommended', survey_miss_limit=-1)
+
+
+def _line_boundary_value(table, pos):
+    """Return (feasible, objective) of the last feasible gear along pos's line.
+
+    Feasibility falls monotone with the coupling: what one boundary probe must find.
+    """
+    obj = table.objective.reshape(SHAPE)
+    viol = table.violation.reshape(SHAPE)
+    b, d, _, k = pos
+    feasible = np.flatnonzero(viol[b, d, :, k] <= 0)
+    if not feasible.size:
+        return False, -np.inf
+    return True, float(obj[b, d, feasible[-1], k])
+
+
+def test_neighbour_probes_walk_the_neighbour_slices_best_probe_first(table):
+    oracle = orc.CountingOracle(table)
+    eng = _engine(oracle)
+    start = _slice_best(table, (1, 1))
+    obj, viol, _, _ = oracle.evaluate(start[None, :])
+    eng.best.offer(obj[0], viol[0], eng.coords.position_of(start), start)
+    neighbours = []
+    for j in (0, 1):
+        for s in (1, -1):
+            q = start.copy()
+            q[j] += s
+            if 0 <= q[j] < SHAPE[j]:
+                neighbours.append(q)
+    order = eng.local._probe_order([start] + neighbours, (2, 3, 1), [0, 1])
+    assert np.array_equal(order[0], start)          # the target's own slice stays first
+    want = sorted(neighbours, key=lambda q: (not _line_boundary_value(table, q)[0],
+                                             -_line_boundary_value(table, q)[1]))
+    assert [tuple(q[:2]) for q in order[1:]] == [tuple(q[:2]) for q in want]
+    assert len({tuple(q[:2]) for q in want}) == 4
+    # every probe was offered: the best probe is already the engine's best if it wins
+    best_probe = max(_line_boundary_value(table, q)[1] for q in neighbours)
+    assert eng.best.obj == max(best_probe, float(obj[0]))
+    # one gallop and bisection per neighbour, not a walk of its lines
+    assert oracle.n_evaluations <= 1 + 4 * 12
+
+
+def test_a_walked_neighbour_slice_is_not_probed_again(table):
+    oracle = orc.CountingOracle(table)
+    eng = _engine(oracle)
+    start = _slice_best(table, (1, 1))
+    obj, viol, _, _ = oracle.evaluate(start[None, :])
+    eng.best.offer(obj[0], viol[0], eng.coords.position_of(start), start)
+    walked = start.copy()
+    walked[0] = 2
+    eng.local.polished.add(('walk', 1, 2, 1))
+    order = eng.local._probe_order([start, walked], (2, 3, 1), [0, 1])
+    assert len(order) == 1 and oracle.n_evaluations == 1
+
+
+def test_neighbour_probes_reach_a_neighbour_slice_optimum_before_the_budget_ends():
+    # syn-interior-monotone-t3 s23 (tuning half): the optimum lies in a neighbour slice one
+    # line from the target's; without the probes the walks of two other neighbour slices
+    # spent the rest of the budget first
+    from hesa_optimizer_pkg.core import landscapes as LS
+    table = LS.synthetic_table('interior-monotone', [23])
+    k, _ = table.optimum(0)
+    hits = {}
+    for variant in ('recommended', 'recommended-v5'):
+        hits[variant] = 0
+        for seed in range(10):
+            oracle = orc.CountingOracle(table.oracle(0), budget=826)
+            P.hi_pso(oracle, variant=variant, seed=seed)
+            hits[variant] += oracle.best_at(826).key == k
+    # measured 10 against 7
+    assert hits['recommended'] >= hits['recommended-v5'] + 2, hits

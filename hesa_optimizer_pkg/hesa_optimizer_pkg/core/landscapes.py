@@ -483,6 +483,18 @@ LANDSCAPES: Dict[str, Landscape] = {ls.name: ls for ls in (
                          'external_resistance_ohm': 18.0}, damping_bound=1.9e4),
     # sixth round: fresh instances, defined before the round's first evaluation run
     *_synthetic_instances('e3', 'evaluation', _SIXTH_EVALUATION_SEEDS, 'seeds 300-319'),
+    # held out in the seventh round (its h13-h15), added after that round's report
+    Landscape('twin-gear-motor-rex-25-bound-1.6e4', 'evaluation', 'gear-motor preset, '
+              'R_ex = 25 Ohm, c+ = 1.6e4 N s/m',
+              overrides={'preset': 'gear-motor', 'external_resistance_ohm': 25.0},
+              damping_bound=1.6e4),
+    Landscape('twin-hpa-v0-0.5l-pipe-1m-bound-1.45e4', 'evaluation', 'HPA volume 0.5 l, '
+              'pipe 1 m, c+ = 1.45e4 N s/m',
+              overrides={'hpa_volume_m3': 0.5e-3, 'pipe_length_m': 1.0}, damping_bound=1.45e4),
+    Landscape('twin-rex-8-hpa-p0-2.5e5-bound-2.1e4', 'evaluation', 'R_ex = 8 Ohm, HPA '
+              'pre-charge 2.5e5 Pa, c+ = 2.1e4 N s/m',
+              overrides={'external_resistance_ohm': 8.0, 'hpa_precharge_pressure_pa': 2.5e5},
+              damping_bound=2.1e4),
 )}
 
 

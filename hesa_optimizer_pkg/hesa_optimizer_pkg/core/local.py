@@ -338,6 +338,10 @@ class LocalPhases:
                     if 0 <= q[j] < self.shape[j]:
                         slices.append(q)
             before = int(self.space.flat(center[None, :])[0])
+            if self.cfg.slice_probe_neighbours:
+                slices = self._probe_order(slices, plane, slice_dims)
+                if slices is None:
+                    return False
             for start in slices:
                 key = ('walk', d) + tuple(int(start[j]) for j in slice_dims)
                 if key in self.polished:
@@ -347,6 +351,32 @@ class LocalPhases:
                 self.polished.add(key)
             if int(self.space.flat(eng.target.idx[None, :])[0]) == before:
                 return True
+
+    def _probe_order(self, slices, plane, slice_dims):
+        """Return the unwalked slices, best boundary probe at the target's S first.
+
+        The target's own slice stays first; every probe is offered, so a neighbour
+        slice's boundary design next to the target is reached before any whole walk.
+        None when the budget is spent.
+        """
+        long_dim, _, d = plane
+        head, scored = slices[:1], []
+        for n, start in enumerate(slices[1:]):
+            key = ('walk', d) + tuple(int(start[j]) for j in slice_dims)
+            if key in self.polished:
+                continue
+            pos = start.copy()
+            ok, q = self._line_best(pos, long_dim, d)
+            if not ok:
+                return None
+            obj, viol = -np.inf, np.inf
+            if q is not None:
+                pos[long_dim] = q
+                o, v, _, _ = self.engine.evaluate(pos[None, :])
+                obj, viol = float(o[0]), float(v[0])
+            scored.append((viol > 0, -obj, n, start))
+        scored.sort(key=lambda t: t[:3])
+        return head + [t[3] for t in scored]
 
     def _walk_direction(self, center, i):
         """+1 / -1: the side of dimension i where feasibility ends; None: interior."""

@@ -119,6 +119,11 @@ class SwarmConfig:
     #: no feasible design: past the edge of a small feasible set, the remaining slices
     #: would only spend the budget (0: survey every slice)
     survey_miss_limit: int = 0
+    #: with slice_walk: before the neighbour slices of the target are walked, probe each at
+    #: the target's short-dimension value (one boundary search) and walk them best probe
+    #: first (a neighbour slice's optimum near the target's line is reached for a few
+    #: evaluations, before whole-slice walks spend the budget)
+    slice_probe_neighbours: bool = False
     #: with init='spread': uniform draws per restart particle, the farthest one kept
     spread_draws: int = 64
     #: before each restart, climb from this many *basin seeds* not climbed before: evaluated
@@ -194,9 +199,12 @@ VARIANTS['recommended-v3'] = replace(VARIANTS['recommended-v2'], init='spread',
 VARIANTS['recommended-v4'] = replace(VARIANTS['recommended-v3'], basin_climbs=4)
 #: recommended-v4 whose slice survey stops after 16 slices in a row without a feasible
 #: design, with 16 basin climbs per restart from seeds among the 2,000 best designs
-#: (sixth round, chosen on the tuning half; docs/optimizer.md).
-VARIANTS['recommended'] = replace(VARIANTS['recommended-v4'], survey_miss_limit=16,
-                                  basin_pool=2000, basin_climbs=16)
+#: (sixth round), kept for comparison.
+VARIANTS['recommended-v5'] = replace(VARIANTS['recommended-v4'], survey_miss_limit=16,
+                                     basin_pool=2000, basin_climbs=16)
+#: recommended-v5 that probes the target's neighbour slices before walking them, best
+#: probe first (seventh round, chosen on the tuning half; docs/optimizer.md).
+VARIANTS['recommended'] = replace(VARIANTS['recommended-v5'], slice_probe_neighbours=True)
 
 
 def swarm_config_digest(variant: str = 'improved', overrides: Optional[Mapping] = None) -> str:
