@@ -1,6 +1,7 @@
 """Synthetic problems for the optimizer tests (no twin needed)."""
 
 from hesa_optimizer_pkg.core import oracle as orc
+from hesa_optimizer_pkg.core import pso as P
 from hesa_optimizer_pkg.core.space import LearningSpace, study_space, VARIABLES
 import numpy as np
 
@@ -65,3 +66,14 @@ class SyntheticEvaluator:
         c = self.evaluate_values(np.atleast_2d(values), [(a, f)])['c_pk_ns_per_m'][0, 0]
         self.calls.pop()
         return z, c * a * 2 * np.pi * f * np.cos(2 * np.pi * f * t)
+
+
+def hits_at_budget(table, variant, seeds=range(10), budget=826, **overrides):
+    """Count the seeded Hi-PSO runs whose best design at ``budget`` is column 0's optimum."""
+    k_opt, _ = table.optimum(0)
+    hits = 0
+    for seed in seeds:
+        oracle = orc.CountingOracle(table.oracle(0), budget=budget)
+        P.hi_pso(oracle, variant=variant, seed=seed, **overrides)
+        hits += oracle.best_at(budget).key == k_opt
+    return hits

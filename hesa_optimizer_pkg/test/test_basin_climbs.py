@@ -11,6 +11,7 @@ from hesa_optimizer_pkg.core import oracle as orc
 from hesa_optimizer_pkg.core import pso as P
 from hesa_optimizer_pkg.core.errors import RequestError
 import numpy as np
+from optimizer_synthetic import hits_at_budget
 import pytest
 from test_slice_walk import _space, SHAPE
 
@@ -183,16 +184,12 @@ def test_seeds_from_the_whole_pool_find_the_bumps_a_swarm_touched_low_on_their_s
     evaluated design ranked below the other bumps' 200 best: measured 26 of 40 against 12
     (13 with the sixth round's other settings and the old pool); the test asks for 8 more.
     """
-    hits = {'recommended': 0, 'recommended-v4': 0, 'pool-200': 0}
+    runs = {'recommended': ('recommended', {}), 'recommended-v4': ('recommended-v4', {}),
+            'pool-200': ('recommended', {'basin_pool': 200})}
+    hits = dict.fromkeys(runs, 0)
     for s in (30, 32, 46, 47):
         table = LS.synthetic_table('multimodal', [s])
-        k_opt, _ = table.optimum(0)
-        for name in hits:
-            variant, overrides = (('recommended', {'basin_pool': 200}) if name == 'pool-200'
-                                  else (name, {}))
-            for seed in range(10):
-                oracle = orc.CountingOracle(table.oracle(0), budget=826)
-                P.hi_pso(oracle, variant=variant, seed=seed, **overrides)
-                hits[name] += oracle.best_at(826).key == k_opt
+        for name, (variant, overrides) in runs.items():
+            hits[name] += hits_at_budget(table, variant, **overrides)
     assert hits['recommended'] >= hits['recommended-v4'] + 8, hits
     assert hits['recommended'] >= hits['pool-200'] + 8, hits

@@ -12,6 +12,7 @@ from hesa_optimizer_pkg.core import oracle as orc
 from hesa_optimizer_pkg.core import pso as P
 from hesa_optimizer_pkg.core.space import LearningSpace
 import numpy as np
+from optimizer_synthetic import hits_at_budget
 import pytest
 
 SHAPE = (3, 4, 40, 12)
@@ -57,6 +58,12 @@ def _slice_best(table, slice_index):
     return np.array(slice_index + (g, k))
 
 
+def _offer_start(eng, oracle, start):
+    """Evaluate start and make it the engine's best (the target of the local phases)."""
+    obj, viol, _, _ = oracle.evaluate(start[None, :])
+    eng.best.offer(obj[0], viol[0], eng.coords.position_of(start), start)
+
+
 def test_the_fixture_puts_the_optimum_in_another_slice_on_the_boundary(table):
     k, best, viol = table.true_optimum()
     idx = np.unravel_index(k, SHAPE)
@@ -70,8 +77,7 @@ def test_walk_climbs_from_one_slice_best_to_the_optimum_of_a_neighbour_slice(tab
     oracle = orc.CountingOracle(table)
     eng = _engine(oracle)
     start = _slice_best(table, (0, 0))
-    obj, viol, _, _ = oracle.evaluate(start[None, :])
-    eng.best.offer(obj[0], viol[0], eng.coords.position_of(start), start)
+    _offer_start(eng, oracle, start)
     assert eng.local.walk()
     k, best, _ = table.true_optimum()
     assert eng.best.obj == best
@@ -85,8 +91,7 @@ def test_walk_stops_at_once_for_an_interior_target_without_interior_lines(table)
     oracle = orc.CountingOracle(table)
     eng = _engine(oracle, slice_interior=False)
     start = np.array([0, 0, 5, 2])
-    obj, viol, _, _ = oracle.evaluate(start[None, :])
-    eng.best.offer(obj[0], viol[0], eng.coords.position_of(start), start)
+    _offer_start(eng, oracle, start)
     assert eng.local.walk()
     assert oracle.n_evaluations <= 3       # the start and its two neighbours along gear
 
@@ -144,8 +149,7 @@ def test_the_slice_survey_finds_the_basin_a_slice_climb_cannot_reach(survey):
     oracle = orc.CountingOracle(table)
     eng = _engine(oracle, slice_survey=survey)
     start = _slice_best(table, (0, 0))
-    obj, viol, _, _ = oracle.evaluate(start[None, :])
-    eng.best.offer(obj[0], viol[0], eng.coords.position_of(start), start)
+    _offer_start(eng, oracle, start)
     assert eng.local.walk()
     assert (eng.best.obj == best) == bool(survey)
     assert oracle.n_evaluations < 0.2 * table.space.size
@@ -173,8 +177,7 @@ def test_the_survey_stops_after_its_miss_limit_of_slices_without_a_feasible_desi
     oracle = orc.CountingOracle(table)
     eng = _engine(oracle, survey_miss_limit=limit)
     start = _slice_best(table, (0, 0))
-    obj, viol, _, _ = oracle.evaluate(start[None, :])
-    eng.best.offer(obj[0], viol[0], eng.coords.position_of(start), start)
+    _offer_start(eng, oracle, start)
     probes = []
     line_best = eng.local._line_best
     eng.local._line_best = lambda pos, i, d: probes.append(tuple(pos[:2])) or line_best(
@@ -195,14 +198,7 @@ def test_the_miss_limit_leaves_the_budget_to_the_search_on_a_small_feasible_set(
     # survey spent about 440 of 826 evaluations on lines without a feasible design
     from hesa_optimizer_pkg.core import landscapes as LS
     table = LS.synthetic_table('interior-nonmonotone', [13])
-    k, _ = table.optimum(0)
-    hits = {}
-    for variant in ('recommended', 'recommended-v4'):
-        hits[variant] = 0
-        for seed in range(10):
-            oracle = orc.CountingOracle(table.oracle(0), budget=826)
-            P.hi_pso(oracle, variant=variant, seed=seed)
-            hits[variant] += oracle.best_at(826).key == k
+    hits = {v: hits_at_budget(table, v) for v in ('recommended', 'recommended-v4')}
     # measured 10 against 3
     assert hits['recommended'] >= hits['recommended-v4'] + 4, hits
 
@@ -231,8 +227,8 @@ def test_neighbour_probes_walk_the_neighbour_slices_best_probe_first(table):
     oracle = orc.CountingOracle(table)
     eng = _engine(oracle)
     start = _slice_best(table, (1, 1))
-    obj, viol, _, _ = oracle.evaluate(start[None, :])
-    eng.best.offer(obj[0], viol[0], eng.coords.position_of(start), start)
+    _offer_start(eng, oracle, start)
+    start_obj = eng.best.obj
     neighbours = []
     for j in (0, 1):
         for s in (1, -1):
@@ -248,7 +244,7 @@ def test_neighbour_probes_walk_the_neighbour_slices_best_probe_first(table):
     assert len({tuple(q[:2]) for q in want}) == 4
     # every probe was offered: the best probe is already the engine's best if it wins
     best_probe = max(_line_boundary_value(table, q)[1] for q in neighbours)
-    assert eng.best.obj == max(best_probe, float(obj[0]))
+    assert eng.best.obj == max(best_probe, start_obj)
     # one gallop and bisection per neighbour, not a walk of its lines
     assert oracle.n_evaluations <= 1 + 4 * 12
 
@@ -257,8 +253,7 @@ def test_a_walked_neighbour_slice_is_not_probed_again(table):
     oracle = orc.CountingOracle(table)
     eng = _engine(oracle)
     start = _slice_best(table, (1, 1))
-    obj, viol, _, _ = oracle.evaluate(start[None, :])
-    eng.best.offer(obj[0], viol[0], eng.coords.position_of(start), start)
+    _offer_start(eng, oracle, start)
     walked = start.copy()
     walked[0] = 2
     eng.local.polished.add(('walk', 1, 2, 1))
@@ -272,13 +267,6 @@ def test_neighbour_probes_reach_a_neighbour_slice_optimum_before_the_budget_ends
     # spent the rest of the budget first
     from hesa_optimizer_pkg.core import landscapes as LS
     table = LS.synthetic_table('interior-monotone', [23])
-    k, _ = table.optimum(0)
-    hits = {}
-    for variant in ('recommended', 'recommended-v5'):
-        hits[variant] = 0
-        for seed in range(10):
-            oracle = orc.CountingOracle(table.oracle(0), budget=826)
-            P.hi_pso(oracle, variant=variant, seed=seed)
-            hits[variant] += oracle.best_at(826).key == k
+    hits = {v: hits_at_budget(table, v) for v in ('recommended', 'recommended-v5')}
     # measured 10 against 7
     assert hits['recommended'] >= hits['recommended-v5'] + 2, hits

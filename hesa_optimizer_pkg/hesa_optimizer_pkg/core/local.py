@@ -270,7 +270,7 @@ class LocalPhases:
             if found is None:
                 return False
             for start in found[:self.cfg.slice_survey] if d else ():
-                key = ('walk', d) + tuple(int(start[j]) for j in slice_dims)
+                key = self._walk_key(d, start[slice_dims])
                 if key not in self.polished:
                     if not self._walk_slice(start, long_dim, short_dim, d):
                         return False
@@ -299,8 +299,7 @@ class LocalPhases:
         probed = {}                  # slice -> long-dimension index its probe ended at
         misses = 0                   # probes in a row without a feasible design
         for combo in combos[np.argsort(far, kind='stable')]:
-            key = ('walk', d) + tuple(int(c) for c in combo)
-            if key in self.polished:
+            if self._walk_key(d, combo) in self.polished:
                 continue
             pos = center.copy()
             pos[slice_dims] = combo
@@ -308,14 +307,12 @@ class LocalPhases:
                 # start from the nearest probed slice's answer (neighbours differ little)
                 near = min(probed, key=lambda c: np.abs(np.array(c) - combo).sum())
                 pos[long_dim] = probed[near]
-            ok, q = self._line_best(pos, long_dim, d)
+            ok, q, obj, viol = self._probe_line(pos, long_dim, d)
             if not ok:
                 return None
             if q is not None:
                 probed[tuple(int(c) for c in combo)] = q
-                pos[long_dim] = q
-                obj, viol, _, _ = eng.evaluate(pos[None, :])
-                found.append((float(obj[0]), float(viol[0]), pos.copy()))
+                found.append((obj, viol, pos.copy()))
                 misses = 0
             else:
                 misses += 1
@@ -343,7 +340,7 @@ class LocalPhases:
                 if slices is None:
                     return False
             for start in slices:
-                key = ('walk', d) + tuple(int(start[j]) for j in slice_dims)
+                key = self._walk_key(d, start[slice_dims])
                 if key in self.polished:
                     continue
                 if not self._walk_slice(start, long_dim, short_dim, d):
@@ -362,21 +359,32 @@ class LocalPhases:
         long_dim, _, d = plane
         head, scored = slices[:1], []
         for n, start in enumerate(slices[1:]):
-            key = ('walk', d) + tuple(int(start[j]) for j in slice_dims)
-            if key in self.polished:
+            if self._walk_key(d, start[slice_dims]) in self.polished:
                 continue
-            pos = start.copy()
-            ok, q = self._line_best(pos, long_dim, d)
+            ok, _, obj, viol = self._probe_line(start.copy(), long_dim, d)
             if not ok:
                 return None
-            obj, viol = -np.inf, np.inf
-            if q is not None:
-                pos[long_dim] = q
-                o, v, _, _ = self.engine.evaluate(pos[None, :])
-                obj, viol = float(o[0]), float(v[0])
             scored.append((viol > 0, -obj, n, start))
         scored.sort(key=lambda t: t[:3])
         return head + [t[3] for t in scored]
+
+    @staticmethod
+    def _walk_key(d, slice_values):
+        """Key in ``polished`` of a slice walked in direction d (its slice-dimension indices)."""
+        return ('walk', d) + tuple(int(v) for v in slice_values)
+
+    def _probe_line(self, pos, long_dim, d):
+        """Probe pos's line along long_dim: (ok, index, objective, violation).
+
+        pos is moved to the line's answer; index None (objective -inf, violation inf): no
+        feasible design on the line.  ok False: budget spent.
+        """
+        ok, q = self._line_best(pos, long_dim, d)
+        if not ok or q is None:
+            return ok, None, -np.inf, np.inf
+        pos[long_dim] = q
+        obj, viol, _, _ = self.engine.evaluate(pos[None, :])   # cached: no new evaluation
+        return True, q, float(obj[0]), float(viol[0])
 
     def _walk_direction(self, center, i):
         """+1 / -1: the side of dimension i where feasibility ends; None: interior."""
