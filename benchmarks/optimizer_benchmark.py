@@ -65,6 +65,7 @@ HI_PSO_METHODS = {
     'recommended-v3': ('recommended-v3', {}),
     'recommended-v4': ('recommended-v4', {}),
     'recommended-v5': ('recommended-v5', {}),
+    'recommended-v6': ('recommended-v6', {}),
     # ablations of the improved variant
     'abl-no-trace': ('improved', {'boundary_trace': False}),
     'abl-no-trace-no-ls': ('improved', {'boundary_trace': False, 'local_search': False}),
@@ -98,6 +99,8 @@ HI_PSO_METHODS = {
                                                   'basin_climbs': 8}),
     # seventh round (docs/optimizer.md): neighbour-slice probes (recommended = v5 + probes)
     'try-probe': ('recommended-v5', {'slice_probe_neighbours': True}),
+    # eighth round (docs/optimizer.md): cross lines from an interior target's blocked sides
+    'try-cross-lines': ('recommended-v6', {'cross_lines': True}),
 }
 MAIN_METHODS = ('recommended', 'hi-pso-improved', 'hi-pso-study', 'pso', 'scipy-de',
                 'pymoo-pso', 'optuna-tpe', 'random')

@@ -40,8 +40,11 @@ CASES = (
     ('pool-small', 'hi-pso', 'recommended-v5', 250, {'n_particles': 6}),
     # recorded when the neighbour-slice probes became part of `recommended` (2026-12-13,
     # seventh round)
-    ('probe-budget', 'hi-pso', 'recommended', 400, {}),
-    ('probe-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
+    ('probe-budget', 'hi-pso', 'recommended-v6', 400, {}),
+    ('probe-small', 'hi-pso', 'recommended-v6', 250, {'n_particles': 6}),
+    # recorded when the cross lines became part of `recommended` (2026-12-13, eighth round)
+    ('cross-budget', 'hi-pso', 'recommended', 400, {}),
+    ('cross-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
 )
 SEEDS = (0, 1, 7)
 

@@ -89,7 +89,7 @@ def test_walk_climbs_from_one_slice_best_to_the_optimum_of_a_neighbour_slice(tab
 def test_walk_stops_at_once_for_an_interior_target_without_interior_lines(table):
     """No side of the long dimension is infeasible, and the target is off its ends."""
     oracle = orc.CountingOracle(table)
-    eng = _engine(oracle, slice_interior=False)
+    eng = _engine(oracle, slice_interior=False, cross_lines=False)
     start = np.array([0, 0, 5, 2])
     _offer_start(eng, oracle, start)
     assert eng.local.walk()
@@ -270,3 +270,67 @@ def test_neighbour_probes_reach_a_neighbour_slice_optimum_before_the_budget_ends
     hits = {v: hits_at_budget(table, v) for v in ('recommended', 'recommended-v5')}
     # measured 10 against 7
     assert hits['recommended'] >= hits['recommended-v5'] + 2, hits
+
+
+# --- cross lines: an interior target next to a wide staircase tread (eighth round) -------
+# syn-interior-monotone-t4 s512 (tuning half, study space, shape (6, 10, 81, 17)): the
+# runner-up (4, 6, 45, 9) is its k_t line's objective peak, inside the long dimension n_g;
+# its k_t + 1 neighbour is infeasible, and on that line the boundary, the optimum
+# (4, 6, 37, 10), lies 8 n_g steps back: past the trace's patience and the descent's radius.
+TREAD_SEED = 512
+TREAD_RUNNER_UP = np.array([4, 6, 45, 9])
+TREAD_OPTIMUM = np.array([4, 6, 37, 10])
+
+
+@pytest.fixture(scope='module')
+def tread_table():
+    from hesa_optimizer_pkg.core import landscapes as LS
+    return LS.synthetic_table('interior-monotone', [TREAD_SEED])
+
+
+def _tread_engine(tread_table, **overrides):
+    oracle = orc.CountingOracle(tread_table.oracle(0))
+    eng = _engine(oracle, **overrides)
+    _offer_start(eng, oracle, TREAD_RUNNER_UP)
+    return eng, oracle
+
+
+def test_the_tread_fixture_is_what_the_cross_lines_are_for(tread_table):
+    k_opt, _ = tread_table.optimum(0)
+    assert np.array_equal(tread_table.space.unflat([k_opt])[0], TREAD_OPTIMUM)
+    shape = tread_table.space.shape
+    obj = tread_table.objective[:, 0].reshape(shape)
+    feasible = (tread_table.violation[:, 0] <= 0).reshape(shape)
+    b, d, g, k = TREAD_RUNNER_UP
+    assert feasible[b, d, g, k] and feasible[b, d, g + 1, k] and feasible[b, d, g - 1, k]
+    assert not feasible[b, d, g, k + 1]
+    assert np.flatnonzero(feasible[b, d, :, k + 1]).max() == TREAD_OPTIMUM[2]
+    assert obj[tuple(TREAD_OPTIMUM)] > obj[tuple(TREAD_RUNNER_UP)]
+
+
+def test_cross_lines_reach_the_boundary_a_wide_tread_away(tread_table):
+    eng, oracle = _tread_engine(tread_table)
+    assert eng.cfg.cross_lines
+    assert eng.local.walk()
+    assert np.array_equal(eng.best.idx, TREAD_OPTIMUM)
+    # the two n_g neighbours, six axis neighbours, three blocked sides (D, D_m and k_t + 1)
+    # of two n_g neighbours and one gallop and bisection each (measured: 39)
+    assert oracle.n_evaluations <= 2 + 6 + 3 * 12, oracle.n_evaluations
+    used = oracle.n_evaluations
+    eng.focus = None
+    eng.best = type(eng.best)(tread_table.space.dim)
+    _offer_start(eng, oracle, TREAD_RUNNER_UP)
+    assert eng.local._cross_lines(TREAD_RUNNER_UP, 2) is False   # once per target
+    assert oracle.n_evaluations == used
+
+
+def test_without_cross_lines_the_walk_leaves_the_tread_target_where_it_is(tread_table):
+    eng, oracle = _tread_engine(tread_table, cross_lines=False)
+    assert eng.local.walk()
+    assert np.array_equal(eng.best.idx, TREAD_RUNNER_UP)
+
+
+def test_cross_lines_find_the_tread_optimum_within_the_budget(tread_table):
+    hits = {v: hits_at_budget(tread_table, v) for v in ('recommended', 'recommended-v6')}
+    # measured 10 against 3
+    assert hits['recommended'] >= 9 and hits['recommended-v6'] <= hits['recommended'] - 4, hits

@@ -94,7 +94,8 @@ def _interior_table(space):
 def test_an_interior_target_is_surveyed_only_at_an_edge_of_the_plane(k_t, surveyed):
     table = _interior_table(_space())
     oracle = orc.CountingOracle(table)
-    eng = _engine(oracle)
+    # cross lines off: their axis-neighbour checks would move the target before the rule
+    eng = _engine(oracle, cross_lines=False)
     start = np.array([0, 0, 20, k_t])
     obj, viol, _, _ = oracle.evaluate(start[None, :])
     eng.best.offer(obj[0], viol[0], eng.coords.position_of(start), start)
@@ -109,7 +110,7 @@ def test_an_interior_target_is_surveyed_only_at_an_edge_of_the_plane(k_t, survey
         assert not eng.local.surveyed        # a walk alone does not give the survey up
     # without the edge rule the inside target is surveyed too (the third round's rule)
     oracle2 = orc.CountingOracle(table)
-    eng2 = _engine(oracle2, slice_interior_edge=False)
+    eng2 = _engine(oracle2, slice_interior_edge=False, cross_lines=False)
     eng2.best.offer(obj[0], viol[0], eng2.coords.position_of(start), start)
     assert eng2.local.walk()
     assert oracle2.n_evaluations > n_slices

@@ -337,6 +337,9 @@ _FIFTH_MULTIMODAL_SEEDS = tuple(range(10, 60))
 _FIFTH_EVALUATION_SEEDS = tuple(range(200, 220))
 #: sixth round: fresh evaluation instances, defined before the round's evaluation run
 _SIXTH_EVALUATION_SEEDS = tuple(range(300, 320))
+#: eighth round: fresh tuning instances (the -t3 ones had been tuned on for three rounds)
+_EIGHTH_TUNING_SEEDS = tuple(range(500, 530))
+_EIGHTH_MULTIMODAL_SEEDS = tuple(range(500, 550))
 
 
 def _synthetic_instances(tag: str, half: str, seeds: Tuple[int, ...], which: str):
@@ -421,6 +424,16 @@ LANDSCAPES: Dict[str, Landscape] = {ls.name: ls for ls in (
               'seeds 10-29', synthetic=('interior-nonmonotone', _FIFTH_TUNING_SEEDS)),
     Landscape('syn-plateau-t3', 'tuning', 'as syn-plateau-t, seeds 10-29',
               synthetic=('plateau', _FIFTH_TUNING_SEEDS)),
+    # eighth round: fresh synthetic instances again (on the -t3 ones the default had
+    # 97 % of interior-monotone hits, on these 89 %: they had been tuned on)
+    Landscape('syn-multimodal-t4', 'tuning', 'as syn-multimodal-t, seeds 500-549',
+              synthetic=('multimodal', _EIGHTH_MULTIMODAL_SEEDS)),
+    Landscape('syn-interior-monotone-t4', 'tuning', 'as syn-interior-monotone-t, '
+              'seeds 500-529', synthetic=('interior-monotone', _EIGHTH_TUNING_SEEDS)),
+    Landscape('syn-interior-nonmonotone-t4', 'tuning', 'as syn-interior-nonmonotone-t, '
+              'seeds 500-529', synthetic=('interior-nonmonotone', _EIGHTH_TUNING_SEEDS)),
+    Landscape('syn-plateau-t4', 'tuning', 'as syn-plateau-t, seeds 500-529',
+              synthetic=('plateau', _EIGHTH_TUNING_SEEDS)),
     # --- evaluation half ---
     Landscape('twin-bound-1.6e4', 'evaluation', 'damping bound c+ = 1.6e4 N s/m',
               damping_bound=1.6e4),

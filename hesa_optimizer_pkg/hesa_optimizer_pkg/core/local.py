@@ -242,8 +242,10 @@ class LocalPhases:
         With ``slice_survey`` the first walk of a run surveys every slice first; a target
         inside L is surveyed by line climbs (``slice_interior``), with
         ``slice_interior_edge`` only when it sits at an end of S (a polish that ends inside
-        the plane gives the survey up for the run).  Returns False when the budget is
-        spent.
+        the plane gives the survey up for the run).  With ``cross_lines`` a target inside L
+        first searches the boundary along L on each blocked side (:meth:`_cross_lines`); if
+        that moves the target, the polish goes on from there.  Returns False when the
+        budget is spent.
         """
         eng = self.engine
         if eng.target.idx is None or eng.target.viol > 0 or self.space.dim < 3:
@@ -253,6 +255,12 @@ class LocalPhases:
         slice_dims = [j for j in range(self.space.dim) if j not in (long_dim, short_dim)]
         center = np.array(eng.target.idx, dtype=np.int64)
         d = self._walk_direction(center, long_dim)
+        if d is None and self.cfg.cross_lines:
+            moved = self._cross_lines(center, long_dim)
+            if moved is None:
+                return False
+            if moved:
+                return True          # the polish goes on from the new target
         if d is None:
             if not self.cfg.slice_interior:
                 return True
@@ -278,6 +286,61 @@ class LocalPhases:
         # an interior target keeps the survey's best lines only (offered: the descent goes on
         # from them); walking interior slices line by line costs more than it finds
         return self._climb_slices(plane, slice_dims) if d else True
+
+    def _cross_lines(self, center, long_dim):
+        """Find the boundary along L on each blocked side of a target inside L.
+
+        A target inside the long dimension L whose axis neighbour along another dimension
+        is infeasible sits next to a wide staircase tread: on that blocked line the
+        boundary can lie many L steps away (a miss on a tuning instance: 8 n_g steps for
+        one k_t step), past the trace's patience and the descent's radius.  From each
+        infeasible neighbour, one boundary search along L towards the side of less
+        violation reaches it for a few evaluations; every probe is offered.  Once per
+        target.  Returns True when the target moved, False when not, None when the budget
+        is spent.
+        """
+        eng = self.engine
+        key = ('cross', int(self.space.flat(center[None, :])[0]))
+        if key in self.polished:
+            return False
+        self.polished.add(key)
+        for i in range(self.space.dim):
+            if i == long_dim:
+                continue
+            for s in (1, -1):
+                q = center.copy()
+                q[i] += s
+                if not 0 <= q[i] < self.shape[i]:
+                    continue
+                ok, feasible = self._feasible_at(q)
+                if not ok:
+                    return None
+                if not feasible and not self._boundary_from_infeasible(q, long_dim):
+                    return None
+        return int(self.space.flat(eng.target.idx[None, :])[0]) != key[1]
+
+    def _boundary_from_infeasible(self, q, i) -> bool:
+        """Boundary search along i from infeasible q towards its less violating neighbour.
+
+        False when the budget is spent.
+        """
+        eng = self.engine
+        side = None                   # (violation, direction) of the less violating neighbour
+        for s in (1, -1):
+            p = q.copy()
+            p[i] += s
+            if not 0 <= p[i] < self.shape[i]:
+                continue
+            obj, viol, _, evaluated = eng.evaluate(p[None, :])
+            if not evaluated[0]:
+                return False
+            eng.offer(obj[0], viol[0], eng.coords.position_of(p), p.copy())
+            if side is None or viol[0] < side[0]:
+                side = (float(viol[0]), s)
+        if side is None:
+            return True
+        ok, _ = self._boundary(q, i, -side[1])      # pulls back towards side[1]
+        return ok
 
     def _survey_slices(self, plane, slice_dims):
         """One boundary probe per unwalked slice at the target's S; best first (None: budget).

@@ -124,6 +124,10 @@ class SwarmConfig:
     #: first (a neighbour slice's optimum near the target's line is reached for a few
     #: evaluations, before whole-slice walks spend the budget)
     slice_probe_neighbours: bool = False
+    #: with slice_walk: a target inside the long dimension searches the boundary along it
+    #: from each infeasible axis neighbour (a blocked side), once per target: the boundary
+    #: on the blocked line can sit a wide staircase tread away (:meth:`.local.LocalPhases.walk`)
+    cross_lines: bool = False
     #: with init='spread': uniform draws per restart particle, the farthest one kept
     spread_draws: int = 64
     #: before each restart, climb from this many *basin seeds* not climbed before: evaluated
@@ -203,8 +207,11 @@ VARIANTS['recommended-v4'] = replace(VARIANTS['recommended-v3'], basin_climbs=4)
 VARIANTS['recommended-v5'] = replace(VARIANTS['recommended-v4'], survey_miss_limit=16,
                                      basin_pool=2000, basin_climbs=16)
 #: recommended-v5 that probes the target's neighbour slices before walking them, best
-#: probe first (seventh round, chosen on the tuning half; docs/optimizer.md).
-VARIANTS['recommended'] = replace(VARIANTS['recommended-v5'], slice_probe_neighbours=True)
+#: probe first (seventh round), kept for comparison.
+VARIANTS['recommended-v6'] = replace(VARIANTS['recommended-v5'], slice_probe_neighbours=True)
+#: recommended-v6 whose target inside the long dimension searches the boundary along it
+#: from each blocked side (eighth round, chosen on the tuning half; docs/optimizer.md).
+VARIANTS['recommended'] = replace(VARIANTS['recommended-v6'], cross_lines=True)
 
 
 def swarm_config_digest(variant: str = 'improved', overrides: Optional[Mapping] = None) -> str:
