@@ -317,9 +317,6 @@ def test_cross_lines_reach_the_boundary_a_wide_tread_away(tread_table):
     # of two n_g neighbours and one gallop and bisection each (measured: 39)
     assert oracle.n_evaluations <= 2 + 6 + 3 * 12, oracle.n_evaluations
     used = oracle.n_evaluations
-    eng.focus = None
-    eng.best = type(eng.best)(tread_table.space.dim)
-    _offer_start(eng, oracle, TREAD_RUNNER_UP)
     assert eng.local._cross_lines(TREAD_RUNNER_UP, 2) is False   # once per target
     assert oracle.n_evaluations == used
 

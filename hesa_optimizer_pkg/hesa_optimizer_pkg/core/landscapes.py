@@ -342,10 +342,27 @@ _EIGHTH_TUNING_SEEDS = tuple(range(500, 530))
 _EIGHTH_MULTIMODAL_SEEDS = tuple(range(500, 550))
 
 
-def _synthetic_instances(tag: str, half: str, seeds: Tuple[int, ...], which: str):
-    """One landscape per synthetic family (``syn-<family>-<tag>``), the same seeds each."""
-    return [Landscape('syn-%s-%s' % (family, tag), half, 'as the tuning family, ' + which,
-                      synthetic=(family, seeds)) for family in SYNTHETIC_FAMILIES]
+def _seed_text(seeds: Tuple[int, ...]) -> str:
+    """'seeds 10-29' for a run of consecutive seeds, else 'seeds 3, 5, 8'."""
+    if seeds == tuple(range(seeds[0], seeds[-1] + 1)):
+        return 'seeds %d-%d' % (seeds[0], seeds[-1])
+    return 'seeds ' + ', '.join(str(s) for s in seeds)
+
+
+def _synthetic_instances(tag: str, half: str, seeds: Tuple[int, ...],
+                         multimodal_seeds: Optional[Tuple[int, ...]] = None):
+    """One landscape per synthetic family (``syn-<family>-<tag>``), the same seeds each.
+
+    ``multimodal_seeds``: the multimodal family's own seeds (the fifth and eighth rounds'
+    tuning instances give it more than the others).
+    """
+    out = []
+    for family in SYNTHETIC_FAMILIES:
+        own = multimodal_seeds if family == 'multimodal' and multimodal_seeds else seeds
+        out.append(Landscape('syn-%s-%s' % (family, tag), half,
+                             'as syn-%s-t, %s' % (family, _seed_text(own)),
+                             synthetic=(family, own)))
+    return out
 
 
 LANDSCAPES: Dict[str, Landscape] = {ls.name: ls for ls in (
@@ -416,24 +433,10 @@ LANDSCAPES: Dict[str, Landscape] = {ls.name: ls for ls in (
               damping_bound=1.9e4),
     # fifth round: fresh synthetic instances (the first ones had become easy for the tuned
     # variant: 1,338 of 1,350 tuning hits, while 20 new multimodal instances gave 74 %)
-    Landscape('syn-multimodal-t3', 'tuning', 'as syn-multimodal-t, seeds 10-59',
-              synthetic=('multimodal', _FIFTH_MULTIMODAL_SEEDS)),
-    Landscape('syn-interior-monotone-t3', 'tuning', 'as syn-interior-monotone-t, seeds 10-29',
-              synthetic=('interior-monotone', _FIFTH_TUNING_SEEDS)),
-    Landscape('syn-interior-nonmonotone-t3', 'tuning', 'as syn-interior-nonmonotone-t, '
-              'seeds 10-29', synthetic=('interior-nonmonotone', _FIFTH_TUNING_SEEDS)),
-    Landscape('syn-plateau-t3', 'tuning', 'as syn-plateau-t, seeds 10-29',
-              synthetic=('plateau', _FIFTH_TUNING_SEEDS)),
+    *_synthetic_instances('t3', 'tuning', _FIFTH_TUNING_SEEDS, _FIFTH_MULTIMODAL_SEEDS),
     # eighth round: fresh synthetic instances again (on the -t3 ones the default had
     # 97 % of interior-monotone hits, on these 89 %: they had been tuned on)
-    Landscape('syn-multimodal-t4', 'tuning', 'as syn-multimodal-t, seeds 500-549',
-              synthetic=('multimodal', _EIGHTH_MULTIMODAL_SEEDS)),
-    Landscape('syn-interior-monotone-t4', 'tuning', 'as syn-interior-monotone-t, '
-              'seeds 500-529', synthetic=('interior-monotone', _EIGHTH_TUNING_SEEDS)),
-    Landscape('syn-interior-nonmonotone-t4', 'tuning', 'as syn-interior-nonmonotone-t, '
-              'seeds 500-529', synthetic=('interior-nonmonotone', _EIGHTH_TUNING_SEEDS)),
-    Landscape('syn-plateau-t4', 'tuning', 'as syn-plateau-t, seeds 500-529',
-              synthetic=('plateau', _EIGHTH_TUNING_SEEDS)),
+    *_synthetic_instances('t4', 'tuning', _EIGHTH_TUNING_SEEDS, _EIGHTH_MULTIMODAL_SEEDS),
     # --- evaluation half ---
     Landscape('twin-bound-1.6e4', 'evaluation', 'damping bound c+ = 1.6e4 N s/m',
               damping_bound=1.6e4),
@@ -446,7 +449,7 @@ LANDSCAPES: Dict[str, Landscape] = {ls.name: ls for ls in (
                                       'B3': (0.025, 1.2)}),
     Landscape('twin-eta-load', 'evaluation', 'objective eta_load (energy to the load), '
               'default twin', objective='eta_load'),
-    *_synthetic_instances('e', 'evaluation', _EVALUATION_SEEDS, 'other instances'),
+    *_synthetic_instances('e', 'evaluation', _EVALUATION_SEEDS),
     # held out in the third round (built with hesa sweep --params, never tuned on)
     Landscape('twin-rex-30-bound-1.3e4', 'evaluation', 'R_ex = 30 Ohm, c+ = 1.3e4 N s/m',
               overrides={'external_resistance_ohm': 30.0}, damping_bound=1.3e4),
@@ -469,7 +472,7 @@ LANDSCAPES: Dict[str, Landscape] = {ls.name: ls for ls in (
               damping_bound=2.0e4),
     # fifth round: fresh instances of every synthetic family, defined before the round's
     # tuning and first run for its report
-    *_synthetic_instances('e2', 'evaluation', _FIFTH_EVALUATION_SEEDS, 'seeds 200-219'),
+    *_synthetic_instances('e2', 'evaluation', _FIFTH_EVALUATION_SEEDS),
     # held out in the fifth round (h7-h9 of docs/optimizer.md, run once, never tuned on)
     Landscape('twin-rex-12-pipe-4m-bound-1.6e4', 'evaluation', 'R_ex = 12 Ohm, pipe 4 m, '
               'c+ = 1.6e4 N s/m',
@@ -495,7 +498,7 @@ LANDSCAPES: Dict[str, Landscape] = {ls.name: ls for ls in (
               overrides={'pipe_length_m': 2.5, 'hpa_volume_m3': 0.3e-3,
                          'external_resistance_ohm': 18.0}, damping_bound=1.9e4),
     # sixth round: fresh instances, defined before the round's first evaluation run
-    *_synthetic_instances('e3', 'evaluation', _SIXTH_EVALUATION_SEEDS, 'seeds 300-319'),
+    *_synthetic_instances('e3', 'evaluation', _SIXTH_EVALUATION_SEEDS),
     # held out in the seventh round (its h13-h15), added after that round's report
     Landscape('twin-gear-motor-rex-25-bound-1.6e4', 'evaluation', 'gear-motor preset, '
               'R_ex = 25 Ohm, c+ = 1.6e4 N s/m',

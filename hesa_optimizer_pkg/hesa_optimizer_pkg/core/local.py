@@ -132,14 +132,22 @@ class LocalPhases:
                 return True
 
     # --- constraint-boundary tracing ------------------------------------
-    def _feasible_at(self, pos):
-        """Evaluate one design; (evaluated, feasible)."""
+    def _evaluate_one(self, pos):
+        """Evaluate one design and offer it; (evaluated, objective, violation).
+
+        Not evaluated (budget spent): (False, -inf, inf).
+        """
         eng = self.engine
         obj, viol, _, evaluated = eng.evaluate(pos[None, :])
         if not evaluated[0]:
-            return False, False
+            return False, -np.inf, np.inf
         eng.offer(obj[0], viol[0], eng.coords.position_of(pos), pos.copy())
-        return True, bool(viol[0] <= 0)
+        return True, float(obj[0]), float(viol[0])
+
+    def _feasible_at(self, pos):
+        """Evaluate one design and offer it; (evaluated, feasible)."""
+        ok, _, viol = self._evaluate_one(pos)
+        return ok, ok and viol <= 0
 
     def _boundary(self, pos, i, d):
         """Last feasible index along dimension i in direction d from pos (gallop + bisect).
@@ -324,19 +332,17 @@ class LocalPhases:
 
         False when the budget is spent.
         """
-        eng = self.engine
         side = None                   # (violation, direction) of the less violating neighbour
         for s in (1, -1):
             p = q.copy()
             p[i] += s
             if not 0 <= p[i] < self.shape[i]:
                 continue
-            obj, viol, _, evaluated = eng.evaluate(p[None, :])
-            if not evaluated[0]:
+            ok, _, viol = self._evaluate_one(p)
+            if not ok:
                 return False
-            eng.offer(obj[0], viol[0], eng.coords.position_of(p), p.copy())
-            if side is None or viol[0] < side[0]:
-                side = (float(viol[0]), s)
+            if side is None or viol < side[0]:
+                side = (viol, s)
         if side is None:
             return True
         ok, _ = self._boundary(q, i, -side[1])      # pulls back towards side[1]
@@ -505,7 +511,6 @@ class LocalPhases:
         Returns (ok, index, feasible).  Assumes the line is unimodal (feasible interval with
         one objective peak); every probe is offered, so a wrong guess costs evaluations only.
         """
-        eng = self.engine
         n = int(self.shape[i])
         probe = pos.copy()
         seen = {}
@@ -513,11 +518,10 @@ class LocalPhases:
         def val(t):
             if t not in seen:
                 probe[i] = t
-                obj, viol, _, evaluated = eng.evaluate(probe[None, :])
-                if not evaluated[0]:
+                ok, obj, viol = self._evaluate_one(probe)
+                if not ok:
                     return None
-                eng.offer(obj[0], viol[0], eng.coords.position_of(probe), probe.copy())
-                seen[t] = (float(obj[0]), float(viol[0]))
+                seen[t] = (obj, viol)
             return seen[t]
 
         def wins(a, b):
