@@ -66,6 +66,7 @@ HI_PSO_METHODS = {
     'recommended-v4': ('recommended-v4', {}),
     'recommended-v5': ('recommended-v5', {}),
     'recommended-v6': ('recommended-v6', {}),
+    'recommended-v7': ('recommended-v7', {}),
     # ablations of the improved variant
     'abl-no-trace': ('improved', {'boundary_trace': False}),
     'abl-no-trace-no-ls': ('improved', {'boundary_trace': False, 'local_search': False}),
@@ -101,6 +102,9 @@ HI_PSO_METHODS = {
     'try-probe': ('recommended-v5', {'slice_probe_neighbours': True}),
     # eighth round (docs/optimizer.md): cross lines from an interior target's blocked sides
     'try-cross-lines': ('recommended-v6', {'cross_lines': True}),
+    # ninth round (docs/optimizer.md): a quadratic response-surface step from each target
+    'try-model': ('recommended-v7', {'model_step': True}),
+    'try-model-wide': ('recommended-v7', {'model_step': True, 'model_margin': 100}),
 }
 MAIN_METHODS = ('recommended', 'hi-pso-improved', 'hi-pso-study', 'pso', 'scipy-de',
                 'pymoo-pso', 'optuna-tpe', 'random')

@@ -43,8 +43,12 @@ CASES = (
     ('probe-budget', 'hi-pso', 'recommended-v6', 400, {}),
     ('probe-small', 'hi-pso', 'recommended-v6', 250, {'n_particles': 6}),
     # recorded when the cross lines became part of `recommended` (2026-12-13, eighth round)
-    ('cross-budget', 'hi-pso', 'recommended', 400, {}),
-    ('cross-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
+    ('cross-budget', 'hi-pso', 'recommended-v7', 400, {}),
+    ('cross-small', 'hi-pso', 'recommended-v7', 250, {'n_particles': 6}),
+    # recorded when the response-surface step became part of `recommended` (2026-12-13,
+    # ninth round)
+    ('model-budget', 'hi-pso', 'recommended', 400, {}),
+    ('model-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
 )
 SEEDS = (0, 1, 7)
 

@@ -93,6 +93,7 @@ class LocalPhases:
         self.nonmonotone = 0          # traced lines where feasibility was not monotone
         self.surveyed = False         # the slice survey runs once per run
         self.inside_at = None         # flat index of the last target inside the plane
+        self.modelled = set()         # targets the response-surface step ran from
 
     # --- neighbourhood descent -----------------------------------------
     def descend(self) -> bool:
@@ -590,6 +591,88 @@ class LocalPhases:
                 return True
         return True
 
+    def model_step(self):
+        """Quadratic response-surface step from the target, once per target.
+
+        Fits a full quadratic of the objective (the nearest evaluations) and of the
+        violation (the nearest infeasible ones, where it is positive and smooth) in unit
+        value coordinates, each on at least ``model_points`` designs that determine it (no
+        fit on a plane or a line); evaluates, best predicted first, up to ``model_tries``
+        unevaluated designs of the fitted points' box that the models call feasible and
+        better than the target.  Every evaluation is offered and judged as it is, never by
+        the models.  Returns True (target improved), False (not), None (budget spent).
+        """
+        eng, space, cfg = self.engine, self.space, self.cfg
+        key = int(space.flat(eng.target.idx[None, :])[0])
+        if key in self.modelled:
+            return False
+        self.modelled.add(key)
+        flat, obj, viol = eng.counting.evaluated_designs()
+        ok = np.isfinite(obj) & np.isfinite(viol)
+        flat, obj, viol = flat[ok], obj[ok], viol[ok]
+        d = space.dim
+        n_terms = 1 + d + d * (d + 1) // 2
+        if len(flat) < max(cfg.model_points, n_terms + 1):
+            return False
+        idx = space.unflat(flat)
+        span = space.upper - space.lower
+        z = (space.values(idx) - space.lower) / span
+        zt = (space.values(eng.target.idx[None, :])[0] - space.lower) / span
+        order = np.argsort(((z - zt) ** 2).sum(1), kind='stable')
+
+        def features(u):
+            cols = [np.ones(len(u))] + [u[:, i] for i in range(d)]
+            cols += [u[:, i] * u[:, j] for i in range(d) for j in range(i, d)]
+            return np.stack(cols, 1)
+
+        def fit(rows, values):
+            # the nearest rows that determine a full quadratic (None: too few)
+            n = cfg.model_points
+            while True:
+                use = rows[:n]
+                a = features(z[use])
+                if len(use) > n_terms and np.linalg.matrix_rank(a) == n_terms:
+                    return use, np.linalg.lstsq(a, values[use], rcond=None)[0]
+                if n >= len(rows):
+                    return use, None
+                n *= 2
+
+        near, coef_f = fit(order, obj)
+        if coef_f is None:
+            return False
+        coef_g = None
+        bad = order[viol[order] > 0]
+        if len(bad):
+            _, coef_g = fit(bad, viol)
+            if coef_g is None:
+                return False
+        m = cfg.model_margin
+        lo = np.maximum(idx[near].min(0) - m, 0)
+        hi = np.minimum(idx[near].max(0) + m, self.shape - 1)
+        grid = np.stack(np.meshgrid(*[np.arange(a, b + 1) for a, b in zip(lo, hi)],
+                                    indexing='ij'), -1).reshape(-1, d)
+        grid = grid[~eng.cached(grid)]
+        if not len(grid):
+            return False
+        u = (space.values(grid) - space.lower) / span
+        fu = features(u)
+        pred = fu @ coef_f
+        # an infeasible target loses to any feasible design (Deb's rule)
+        keep = pred > eng.target.obj if eng.target.viol <= 0 else np.ones(len(pred), bool)
+        if coef_g is not None:
+            keep &= fu @ coef_g <= 0
+        grid, pred = grid[keep], pred[keep]
+        for k in np.argsort(-pred, kind='stable')[:cfg.model_tries]:
+            before = eng.target.obj, eng.target.viol
+            ok, _, _ = self._evaluate_one(grid[k])
+            if not ok:
+                return None
+            if not eng.tick('local', space.values(grid[k][None, :])):
+                return None
+            if (eng.target.obj, eng.target.viol) != before:
+                return True
+        return False
+
     @property
     def trace_enabled(self) -> bool:
         """Whether the boundary trace runs (configured and not dropped by the monotone check)."""
@@ -611,6 +694,13 @@ class LocalPhases:
             if eng.target.idx is None:
                 return True
             start = int(self.space.flat(eng.target.idx[None, :])[0])
+            if self.cfg.model_step and eng.coords.discrete:
+                moved = self.model_step()
+                if moved is None:
+                    eng.stop_reason = eng.stop_reason or StopReason.BUDGET_EXHAUSTED
+                    return False
+                if moved:
+                    continue
             if self.trace_enabled and ('trace', start) not in self.polished:
                 if not self.trace():
                     eng.tick('trace', self.space.values(eng.target.idx[None, :]))

@@ -139,6 +139,15 @@ class SwarmConfig:
     #: basin seeds are looked for among this many best evaluated feasible designs (a bump
     #: the swarm touched only on its lower slope ranks below the other bumps' designs)
     basin_pool: int = 200
+    #: before a target's polish, fit full quadratics of the objective and of the violation
+    #: to the evaluations nearest to it (at least model_points each, unit value
+    #: coordinates) and evaluate, best predicted first, up to model_tries unevaluated
+    #: designs of their box (widened by model_margin indices) that the models call
+    #: feasible and better; once per target (:meth:`.local.LocalPhases.model_step`)
+    model_step: bool = False
+    model_points: int = 45
+    model_tries: int = 3
+    model_margin: int = 1
 
     def __post_init__(self):
         if self.memory not in ('iteration', 'personal'):
@@ -151,6 +160,9 @@ class SwarmConfig:
             raise RequestError('spread_draws must be positive')
         if self.survey_miss_limit < 0:
             raise RequestError('survey_miss_limit must be zero (no limit) or positive')
+        if self.model_points < 1 or self.model_tries < 1 or self.model_margin < 0:
+            raise RequestError('model_points and model_tries must be positive, '
+                               'model_margin zero or positive')
         if self.basin_climbs < 0:
             raise RequestError('basin_climbs must be zero or positive')
         if self.basin_pool < 1:
@@ -210,8 +222,11 @@ VARIANTS['recommended-v5'] = replace(VARIANTS['recommended-v4'], survey_miss_lim
 #: probe first (seventh round), kept for comparison.
 VARIANTS['recommended-v6'] = replace(VARIANTS['recommended-v5'], slice_probe_neighbours=True)
 #: recommended-v6 whose target inside the long dimension searches the boundary along it
-#: from each blocked side (eighth round, chosen on the tuning half; docs/optimizer.md).
-VARIANTS['recommended'] = replace(VARIANTS['recommended-v6'], cross_lines=True)
+#: from each blocked side (eighth round), kept for comparison.
+VARIANTS['recommended-v7'] = replace(VARIANTS['recommended-v6'], cross_lines=True)
+#: recommended-v7 with a quadratic response-surface step from every target (ninth round,
+#: chosen on the tuning half; docs/optimizer.md).
+VARIANTS['recommended'] = replace(VARIANTS['recommended-v7'], model_step=True)
 
 
 def swarm_config_digest(variant: str = 'improved', overrides: Optional[Mapping] = None) -> str:
