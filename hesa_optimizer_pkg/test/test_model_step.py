@@ -24,15 +24,11 @@ def _space():
     return LearningSpace(candidates=cand, box=tuple((c[0], c[-1]) for c in cand))
 
 
-def _unit(space):
-    return (space.values(space.grid_indices()) - space.lower) / (space.upper - space.lower)
-
-
 @pytest.fixture(scope='module')
 def quadratic():
     """Objective peaked at an infeasible centre; the optimum lies on the linear bound."""
     space = _space()
-    z = _unit(space)
+    z = space.unit_values(space.grid_indices())
     objective = 0.7 - ((z - [0.6, 0.5, 0.7, 0.6]) ** 2 * [0.1, 0.2, 0.15, 0.25]).sum(1)
     c = z @ np.array([0.4, 0.7, 1.0, 0.5])
     violation = np.maximum(0.0, c / 1.1 - 1.0)
@@ -75,7 +71,7 @@ def test_exact_models_reach_the_optimum_with_one_evaluation(quadratic):
 def test_the_step_runs_once_per_target(quadratic):
     eng, oracle = _engine(quadratic)
     _evaluate_spread(eng, oracle, 80, exclude=_optimum(quadratic))
-    eng.local.modelled.add(int(quadratic.space.flat(eng.best.idx[None, :])[0]))
+    eng.local.polished.add(('model', eng.local._flat_key(eng.best.idx)))
     used = oracle.n_evaluations
     assert eng.local.model_step() is False
     assert oracle.n_evaluations == used

@@ -206,8 +206,7 @@ SYNTHETIC_FAMILIES = ('interior-monotone', 'interior-nonmonotone', 'multimodal',
 
 
 def _unit(space: LearningSpace) -> np.ndarray:
-    vals = space.values(space.grid_indices())
-    return (vals - space.lower) / (space.upper - space.lower)
+    return space.unit_values(space.grid_indices())
 
 
 def _synthetic_column(family: str, z: np.ndarray, rng: np.random.Generator):

@@ -93,7 +93,10 @@ class LocalPhases:
         self.nonmonotone = 0          # traced lines where feasibility was not monotone
         self.surveyed = False         # the slice survey runs once per run
         self.inside_at = None         # flat index of the last target inside the plane
-        self.modelled = set()         # targets the response-surface step ran from
+
+    def _flat_key(self, idx) -> int:
+        """Flat index of one design's indices (the key of ``polished`` and ``inside_at``)."""
+        return int(self.space.flat(idx[None, :])[0])
 
     # --- neighbourhood descent -----------------------------------------
     def descend(self) -> bool:
@@ -108,7 +111,7 @@ class LocalPhases:
         ring = offsets
         while True:
             center = eng.target.idx
-            key = int(self.space.flat(center[None, :])[0])
+            key = self._flat_key(center)
             if key in self.polished:
                 return True
             if self.cfg.descent == 'coordinate':
@@ -277,7 +280,7 @@ class LocalPhases:
                     0, self.shape[short_dim] - 1):
                 # inside the plane: slices are not this landscape's structure; the survey
                 # is given up if the polish ends here (polish), not at a passing target
-                self.inside_at = int(self.space.flat(center[None, :])[0])
+                self.inside_at = self._flat_key(center)
                 return True
             d = 0                    # interior along L: each line's best by a line climb
         plane = (long_dim, short_dim, d)
@@ -309,7 +312,7 @@ class LocalPhases:
         is spent.
         """
         eng = self.engine
-        key = ('cross', int(self.space.flat(center[None, :])[0]))
+        key = ('cross', self._flat_key(center))
         if key in self.polished:
             return False
         self.polished.add(key)
@@ -326,7 +329,7 @@ class LocalPhases:
                     return None
                 if not feasible and not self._boundary_from_infeasible(q, long_dim):
                     return None
-        return int(self.space.flat(eng.target.idx[None, :])[0]) != key[1]
+        return self._flat_key(eng.target.idx) != key[1]
 
     def _boundary_from_infeasible(self, q, i) -> bool:
         """Boundary search along i from infeasible q towards its less violating neighbour.
@@ -404,7 +407,7 @@ class LocalPhases:
                     q[j] += s
                     if 0 <= q[j] < self.shape[j]:
                         slices.append(q)
-            before = int(self.space.flat(center[None, :])[0])
+            before = self._flat_key(center)
             if self.cfg.slice_probe_neighbours:
                 slices = self._probe_order(slices, plane, slice_dims)
                 if slices is None:
@@ -416,7 +419,7 @@ class LocalPhases:
                 if not self._walk_slice(start, long_dim, short_dim, d):
                     return False
                 self.polished.add(key)
-            if int(self.space.flat(eng.target.idx[None, :])[0]) == before:
+            if self._flat_key(eng.target.idx) == before:
                 return True
 
     def _probe_order(self, slices, plane, slice_dims):
@@ -580,14 +583,14 @@ class LocalPhases:
         """
         eng = self.engine
         while eng.target.idx is not None:
-            before = int(self.space.flat(eng.target.idx[None, :])[0])
+            before = self._flat_key(eng.target.idx)
             for i in range(self.space.dim):
                 ok, _, _ = self._line_climb(np.array(eng.target.idx, dtype=np.int64), i)
                 if not eng.tick('climb', self.space.values(eng.target.idx[None, :])):
                     return False
                 if not ok:
                     return False
-            if int(self.space.flat(eng.target.idx[None, :])[0]) == before:
+            if self._flat_key(eng.target.idx) == before:
                 return True
         return True
 
@@ -603,10 +606,10 @@ class LocalPhases:
         the models.  Returns True (target improved), False (not), None (budget spent).
         """
         eng, space, cfg = self.engine, self.space, self.cfg
-        key = int(space.flat(eng.target.idx[None, :])[0])
-        if key in self.modelled:
+        key = ('model', self._flat_key(eng.target.idx))
+        if key in self.polished:
             return False
-        self.modelled.add(key)
+        self.polished.add(key)
         flat, obj, viol = eng.counting.evaluated_designs()
         ok = np.isfinite(obj) & np.isfinite(viol)
         flat, obj, viol = flat[ok], obj[ok], viol[ok]
@@ -615,9 +618,8 @@ class LocalPhases:
         if len(flat) < max(cfg.model_points, n_terms + 1):
             return False
         idx = space.unflat(flat)
-        span = space.upper - space.lower
-        z = (space.values(idx) - space.lower) / span
-        zt = (space.values(eng.target.idx[None, :])[0] - space.lower) / span
+        z = space.unit_values(idx)
+        zt = space.unit_values(eng.target.idx[None, :])[0]
         order = np.argsort(((z - zt) ** 2).sum(1), kind='stable')
 
         def features(u):
@@ -654,8 +656,7 @@ class LocalPhases:
         grid = grid[~eng.cached(grid)]
         if not len(grid):
             return False
-        u = (space.values(grid) - space.lower) / span
-        fu = features(u)
+        fu = features(space.unit_values(grid))
         pred = fu @ coef_f
         # an infeasible target loses to any feasible design (Deb's rule)
         keep = pred > eng.target.obj if eng.target.viol <= 0 else np.ones(len(pred), bool)
@@ -693,7 +694,7 @@ class LocalPhases:
         while True:
             if eng.target.idx is None:
                 return True
-            start = int(self.space.flat(eng.target.idx[None, :])[0])
+            start = self._flat_key(eng.target.idx)
             if self.cfg.model_step and eng.coords.discrete:
                 moved = self.model_step()
                 if moved is None:
@@ -714,7 +715,7 @@ class LocalPhases:
                 return False
             if self.cfg.local_search and not self.descend():
                 return False
-            if int(self.space.flat(eng.target.idx[None, :])[0]) == start:
+            if self._flat_key(eng.target.idx) == start:
                 if self.inside_at == start:
                     self.surveyed = True     # polished inside the plane: no survey this run
                 return True

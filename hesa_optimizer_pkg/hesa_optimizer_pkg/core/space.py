@@ -159,6 +159,14 @@ class LearningSpace:
         self.check_indices(indices)
         return np.stack([c[indices[:, j]] for j, c in enumerate(self.candidates)], axis=1)
 
+    def unit_values(self, indices: np.ndarray) -> np.ndarray:
+        """Candidate values of integer indices (N, dim), each variable scaled to [0, 1].
+
+        The first candidate maps to 0, the last to 1: the coordinates the synthetic
+        landscapes are defined in and the response-surface step fits its models in.
+        """
+        return (self.values(indices) - self.lower) / (self.upper - self.lower)
+
     def check_indices(self, indices: np.ndarray) -> None:
         if indices.ndim != 2 or indices.shape[1] != self.dim:
             raise ValueError(f'indices must be (N, {self.dim})')
