@@ -105,6 +105,23 @@ HI_PSO_METHODS = {
     # ninth round (docs/optimizer.md): a quadratic response-surface step from each target
     'try-model': ('recommended-v7', {'model_step': True}),
     'try-model-wide': ('recommended-v7', {'model_step': True, 'model_margin': 100}),
+    # tenth round (docs/optimizer.md): a Sobol sample before the first swarm, some basin
+    # climbs before each polish (options, not adopted)
+    'try-sample-128': ('recommended', {'initial_sample': 128,
+                                       'climbs_before_polish': 16}),
+    'try-sample-64': ('recommended', {'initial_sample': 64,
+                                      'climbs_before_polish': 16}),
+    'try-climbs-first': ('recommended', {'climbs_before_polish': 16}),
+    'try-sample-only-64': ('recommended', {'initial_sample': 64}),
+    'try-sample-only-128': ('recommended', {'initial_sample': 128}),
+    'try-sample-128-early-4': ('recommended', {'initial_sample': 128,
+                                               'climbs_before_polish': 4}),
+    'try-sample-128-early-2': ('recommended', {'initial_sample': 128,
+                                               'climbs_before_polish': 2}),
+    'try-sample-64-early-4': ('recommended', {'initial_sample': 64,
+                                              'climbs_before_polish': 4}),
+    'try-sample-64-early-2': ('recommended', {'initial_sample': 64,
+                                              'climbs_before_polish': 2}),
 }
 MAIN_METHODS = ('recommended', 'hi-pso-improved', 'hi-pso-study', 'pso', 'scipy-de',
                 'pymoo-pso', 'optuna-tpe', 'random')

@@ -22,6 +22,7 @@ from typing import List, Optional, Tuple
 
 import numpy as np
 from scipy.spatial import cKDTree
+from scipy.stats import qmc
 
 from .compare import better
 from .space import LearningSpace
@@ -59,10 +60,17 @@ def stratified_unit(rng: np.random.Generator, p: int, d: int) -> np.ndarray:
 
 
 def init_indices(rng: np.random.Generator, shape: np.ndarray, p: int, init: str) -> np.ndarray:
-    """Return (p, d) candidate indices: uniform random, or stratified ('lhs')."""
+    """Return (p, d) candidate indices: uniform, stratified ('lhs') or scrambled Sobol.
+
+    'sobol' is a low-discrepancy sample of the whole box (scipy's ``qmc.Sobol``, best
+    balanced for p a power of two).
+    """
     if init == 'uniform':
         return np.stack([rng.integers(0, n, size=p) for n in shape], axis=1)
-    u = stratified_unit(rng, p, len(shape))
+    if init == 'sobol':
+        u = qmc.Sobol(len(shape), scramble=True, rng=rng).random(p)
+    else:
+        u = stratified_unit(rng, p, len(shape))
     return np.minimum((u * shape).astype(np.int64), shape - 1)
 
 

@@ -139,6 +139,13 @@ class SwarmConfig:
     #: basin seeds are looked for among this many best evaluated feasible designs (a bump
     #: the swarm touched only on its lower slope ranks below the other bumps' designs)
     basin_pool: int = 200
+    #: of the basin_climbs before each restart, climb this many before the polish: a
+    #: polish (trace, slice walk and survey) on one bump's boundary can spend the budget
+    #: before the other bumps' seeds are climbed
+    climbs_before_polish: int = 0
+    #: evaluate this many scrambled-Sobol designs (a space-filling sample) before the
+    #: first swarm: basin seeds on every bump, not only where the swarm flies (0: none)
+    initial_sample: int = 0
     #: before a target's polish, fit full quadratics of the objective and of the violation
     #: to the evaluations nearest to it (at least model_points each, unit value
     #: coordinates) and evaluate, best predicted first, up to model_tries unevaluated
@@ -163,6 +170,9 @@ class SwarmConfig:
         if self.model_points < 1 or self.model_tries < 1 or self.model_margin < 0:
             raise RequestError('model_points and model_tries must be positive, '
                                'model_margin zero or positive')
+        if min(self.initial_sample, self.climbs_before_polish) < 0:
+            raise RequestError('initial_sample and climbs_before_polish must be zero or '
+                               'positive')
         if self.basin_climbs < 0:
             raise RequestError('basin_climbs must be zero or positive')
         if self.basin_pool < 1:
@@ -225,7 +235,8 @@ VARIANTS['recommended-v6'] = replace(VARIANTS['recommended-v5'], slice_probe_nei
 #: from each blocked side (eighth round), kept for comparison.
 VARIANTS['recommended-v7'] = replace(VARIANTS['recommended-v6'], cross_lines=True)
 #: recommended-v7 with a quadratic response-surface step from every target (ninth round,
-#: chosen on the tuning half; docs/optimizer.md).
+#: chosen on the tuning half; docs/optimizer.md).  The tenth round's initial sample and
+#: early climbs (``initial_sample``, ``climbs_before_polish``) are options, not part of it.
 VARIANTS['recommended'] = replace(VARIANTS['recommended-v7'], model_step=True)
 
 
@@ -411,6 +422,9 @@ class Engine:
     def _restart(self, sbest: ops.Best) -> bool:
         """Local phases before a restart (improved variants); False when the run stops."""
         cfg = self.cfg
+        early = min(cfg.climbs_before_polish, cfg.basin_climbs)
+        if early and self.coords.discrete and not self._climb_basins(early):
+            return False
         if cfg.polish_swarm_best and sbest.idx is not None:
             self.focus = ops.Best(self.space.dim)
             self.focus.offer(sbest.obj, sbest.viol, self.coords.position_of(sbest.idx),
@@ -421,19 +435,20 @@ class Engine:
                 return False
         if (cfg.local_search or cfg.boundary_trace) and not self.local.polish():
             return False
-        if cfg.basin_climbs and self.coords.discrete and not self._climb_basins():
+        if (cfg.basin_climbs > early and self.coords.discrete
+                and not self._climb_basins(cfg.basin_climbs - early)):
             return False
         self.n_restarts += 1
         self._record('restart', np.zeros((0, self.space.dim)))
         return True
 
-    def _climb_basins(self) -> bool:
+    def _climb_basins(self, n: int) -> bool:
         """Line-climb from the best basin seeds not climbed yet; False when the run stops.
 
         Seeds are found again after every climb: a climb's evaluations can show that the
         next seed sits on the slope of a basin already climbed.
         """
-        for _ in range(self.cfg.basin_climbs):
+        for _ in range(n):
             flat, obj, viol = self.counting.evaluated_designs()
             feasible = viol <= 0
             flat, obj, viol = flat[feasible], obj[feasible], viol[feasible]
@@ -456,9 +471,22 @@ class Engine:
                 return False
         return True
 
+    def _sample(self) -> bool:
+        """Evaluate the initial space-filling sample; False when the run stops."""
+        idx = ops.init_indices(self.rng, np.array(self.space.shape), self.cfg.initial_sample,
+                               'sobol')
+        obj, viol, _, evaluated = self.evaluate(idx)
+        k = int(sort_order(np.where(evaluated, obj, -np.inf),
+                           np.where(evaluated, viol, np.inf))[0])
+        if evaluated[k]:
+            self.best.offer(obj[k], viol[k], self.coords.position_of(idx[k]), idx[k])
+        return self.tick('sample', self.space.values(idx))
+
     def run(self):
         """Swarm, polish and restart until a stop reason is set."""
         limit = MAX_ITERATIONS if self.max_iterations is None else self.max_iterations + 1
+        if self.cfg.initial_sample and self.coords.discrete and not self._sample():
+            return
         while self.stop_reason is None:
             sbest = self._swarm(limit)
             if sbest is None or not self._restart(sbest):

@@ -56,7 +56,7 @@ class IterationRecord:
     """One recorded iteration (swarm update, local phase, trace or restart)."""
 
     iteration: int
-    phase: str                     # 'swarm', 'local', 'trace', 'climb' or 'restart'
+    phase: str                     # 'sample', 'swarm', 'local', 'trace', 'climb' or 'restart'
     n_evaluations: int             # unique evaluations so far
     best_objective: float          # objective of the best design so far (Deb's rule)
     best_violation: float
