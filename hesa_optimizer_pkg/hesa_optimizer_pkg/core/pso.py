@@ -442,13 +442,14 @@ class Engine:
         self._record('restart', np.zeros((0, self.space.dim)))
         return True
 
-    def _climb_basins(self, n: int) -> bool:
-        """Line-climb from the best basin seeds not climbed yet; False when the run stops.
+    def _climb_basins(self, n: Optional[int] = None) -> bool:
+        """Line-climb from n (default basin_climbs) best basin seeds not climbed yet.
 
-        Seeds are found again after every climb: a climb's evaluations can show that the
-        next seed sits on the slope of a basin already climbed.
+        False when the run stops.  Seeds are found again after every climb: a climb's
+        evaluations can show that the next seed sits on the slope of a basin already
+        climbed.
         """
-        for _ in range(n):
+        for _ in range(self.cfg.basin_climbs if n is None else n):
             flat, obj, viol = self.counting.evaluated_designs()
             feasible = viol <= 0
             flat, obj, viol = flat[feasible], obj[feasible], viol[feasible]
