@@ -16,7 +16,7 @@ from typing import Callable, Tuple
 
 import numpy as np
 
-from .compare import better, sort_order
+from .compare import better
 from .results import StopReason
 
 __all__ = ['boundary_search', 'LocalPhases']
@@ -121,12 +121,7 @@ class LocalPhases:
             cand = center[None, :] + offsets
             cand = cand[np.all((cand >= 0) & (cand < self.shape), axis=1)]
             obj, viol, _, evaluated = eng.evaluate(cand)
-            improved = False
-            for k in sort_order(np.where(evaluated, obj, -np.inf),
-                                np.where(evaluated, viol, np.inf))[:1]:
-                if evaluated[k]:
-                    improved = eng.offer(obj[k], viol[k], eng.coords.position_of(cand[k]),
-                                         cand[k])
+            improved = eng.offer_best(cand, obj, viol, evaluated)
             confirm = offsets is ring
             if not improved and np.all(evaluated) and confirm:
                 self.polished.add(key)

@@ -41,7 +41,7 @@ from typing import Callable, Dict, List, Mapping, Optional
 import numpy as np
 
 from . import operators as ops
-from .compare import sort_order
+from .compare import argbest, sort_order
 from .errors import Cancelled, RequestError
 from .local import LocalPhases
 from .oracle import (ContinuousCountingOracle, ContinuousCycleOracle, CountingOracle,
@@ -327,6 +327,13 @@ class Engine:
             self.best.offer(obj, viol, pos, idx)
         return improved
 
+    def offer_best(self, indices, obj, viol, evaluated) -> bool:
+        """Offer the best evaluated design of a batch (Deb's rule); True: target improved."""
+        k = argbest(np.where(evaluated, obj, -np.inf), np.where(evaluated, viol, np.inf))
+        if not evaluated[k]:
+            return False
+        return self.offer(obj[k], viol[k], self.coords.position_of(indices[k]), indices[k])
+
     def tick(self, phase, values) -> bool:
         """Record an iteration, call progress; False when the run must stop."""
         self._record(phase, values)
@@ -477,10 +484,7 @@ class Engine:
         idx = ops.init_indices(self.rng, np.array(self.space.shape), self.cfg.initial_sample,
                                'sobol')
         obj, viol, _, evaluated = self.evaluate(idx)
-        k = int(sort_order(np.where(evaluated, obj, -np.inf),
-                           np.where(evaluated, viol, np.inf))[0])
-        if evaluated[k]:
-            self.best.offer(obj[k], viol[k], self.coords.position_of(idx[k]), idx[k])
+        self.offer_best(idx, obj, viol, evaluated)
         return self.tick('sample', self.space.values(idx))
 
     def run(self):
