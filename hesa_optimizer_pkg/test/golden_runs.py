@@ -47,14 +47,18 @@ CASES = (
     ('cross-small', 'hi-pso', 'recommended-v7', 250, {'n_particles': 6}),
     # recorded when the response-surface step became part of `recommended` (2026-12-13,
     # ninth round)
-    ('model-budget', 'hi-pso', 'recommended', 400, {}),
-    ('model-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
+    ('model-budget', 'hi-pso', 'recommended-v8', 400, {}),
+    ('model-small', 'hi-pso', 'recommended-v8', 250, {'n_particles': 6}),
     # recorded when the initial Sobol sample and the early basin climbs were added as
     # options (2026-12-13, tenth round; not part of `recommended`)
-    ('sample-budget', 'hi-pso', 'recommended', 400,
+    ('sample-budget', 'hi-pso', 'recommended-v8', 400,
      {'initial_sample': 64, 'climbs_before_polish': 4}),
-    ('sample-small', 'hi-pso', 'recommended', 250,
+    ('sample-small', 'hi-pso', 'recommended-v8', 250,
      {'initial_sample': 32, 'climbs_before_polish': 2, 'n_particles': 6}),
+    # recorded when the interior-peak check became part of `recommended` (2026-12-13,
+    # eleventh round)
+    ('peak-budget', 'hi-pso', 'recommended', 400, {}),
+    ('peak-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
 )
 SEEDS = (0, 1, 7)
 

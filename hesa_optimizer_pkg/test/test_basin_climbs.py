@@ -144,7 +144,7 @@ def test_restart_climbs_reach_a_bump_the_swarm_flew_over_and_never_climb_a_seed_
 def test_without_climbs_the_restart_does_not_climb():
     table = _two_bumps(_space())
     oracle = orc.CountingOracle(table, budget=300)
-    r = P.hi_pso(oracle, variant='recommended', seed=0, basin_climbs=0)
+    r = P.hi_pso(oracle, variant='recommended', seed=0, basin_climbs=0, peak_probe_climbs=0)
     assert 'climb' not in {h.phase for h in r.history}
     oracle = orc.CountingOracle(table, budget=300)
     r = P.hi_pso(oracle, variant='recommended', seed=0)
@@ -178,14 +178,14 @@ def test_on_multimodal_instances_the_climbs_hit_more_often():
 
 
 def test_seeds_from_the_whole_pool_find_the_bumps_a_swarm_touched_low_on_their_slope():
-    """Seeds among 2,000 designs (``recommended``) against the 200 best (``recommended-v4``).
+    """Seeds among 2,000 designs (``recommended-v8``) against the 200 best (``recommended-v4``).
 
     ``syn-multimodal-t3`` s30, s32, s46, s47 (tuning half), where the winning bump's best
     evaluated design ranked below the other bumps' 200 best: measured 26 of 40 against 12
     (13 with the sixth round's other settings and the old pool); the test asks for 8 more.
     """
-    runs = {'recommended': ('recommended', {}), 'recommended-v4': ('recommended-v4', {}),
-            'pool-200': ('recommended', {'basin_pool': 200})}
+    runs = {'recommended': ('recommended-v8', {}), 'recommended-v4': ('recommended-v4', {}),
+            'pool-200': ('recommended-v8', {'basin_pool': 200})}
     hits = dict.fromkeys(runs, 0)
     for s in (30, 32, 46, 47):
         table = LS.synthetic_table('multimodal', [s])

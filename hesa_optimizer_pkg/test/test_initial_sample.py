@@ -51,14 +51,14 @@ def _table(seed=522):
 def test_the_sample_comes_first_and_counts_against_the_budget():
     table = _table()
     oracle = orc.CountingOracle(table.oracle(0), budget=826)
-    r = P.hi_pso(oracle, variant='recommended', seed=0, initial_sample=128)
+    r = P.hi_pso(oracle, variant='recommended-v8', seed=0, initial_sample=128)
     first = r.history[0]
     assert first.phase == 'sample' and len(first.positions) == 128
     assert first.n_evaluations == len(np.unique(np.array(first.positions), axis=0))
     assert oracle.n_evaluations == 826
     # a budget below the sample: the run stops inside it, with the best of what it saw
     oracle = orc.CountingOracle(table.oracle(0), budget=50)
-    r = P.hi_pso(oracle, variant='recommended', seed=0, initial_sample=128)
+    r = P.hi_pso(oracle, variant='recommended-v8', seed=0, initial_sample=128)
     assert oracle.n_evaluations == 50 and r.stop_reason == P.StopReason.BUDGET_EXHAUSTED
     flat, obj, viol = oracle.evaluated_designs()
     feasible = viol <= 0
@@ -68,7 +68,7 @@ def test_the_sample_comes_first_and_counts_against_the_budget():
 
 def test_without_a_sample_the_swarm_comes_first():
     oracle = orc.CountingOracle(_table().oracle(0), budget=300)
-    r = P.hi_pso(oracle, variant='recommended', seed=0, initial_sample=0)
+    r = P.hi_pso(oracle, variant='recommended-v8', seed=0, initial_sample=0)
     assert r.history[0].phase == 'swarm'
 
 
@@ -80,7 +80,7 @@ def test_early_climbs_run_before_the_polish():
     table = _table()
     for early, climbs_first in ((16, True), (0, False)):
         oracle = orc.CountingOracle(table.oracle(0), budget=826)
-        r = P.hi_pso(oracle, variant='recommended', seed=0, climbs_before_polish=early)
+        r = P.hi_pso(oracle, variant='recommended-v8', seed=0, climbs_before_polish=early)
         phases = [h.phase for h in r.history]
         assert (_first(phases, 'climb') < _first(phases, 'trace')) is climbs_first, phases
 
@@ -101,5 +101,5 @@ def test_the_sample_finds_the_bumps_the_swarm_missed():
     for s in (32, 57, 510, 547):
         table = LS.synthetic_table('multimodal', [s])
         for n in hits:
-            hits[n] += hits_at_budget(table, 'recommended', initial_sample=n)
+            hits[n] += hits_at_budget(table, 'recommended-v8', initial_sample=n)
     assert hits[64] >= hits[0] + 5, hits

@@ -589,6 +589,27 @@ class LocalPhases:
                 return True
         return True
 
+    def interior_peak(self, idx) -> bool:
+        """Whether idx is an interior peak by the evaluations held (none made or counted).
+
+        Feasible, every axis neighbour inside the box, evaluated, feasible and strictly
+        worse.  A climb's last pass evaluates every axis neighbour of where it ends.
+        """
+        eng = self.engine
+        center = np.array(idx, dtype=np.int64)
+        rows = [center]
+        for i in range(self.space.dim):
+            for s in (1, -1):
+                q = center.copy()
+                q[i] += s
+                if not 0 <= q[i] < self.shape[i]:
+                    return False
+                rows.append(q)
+        obj, viol, evaluated = eng.counting.lookup(np.array(rows))
+        if not evaluated.all() or (viol > 0).any():
+            return False
+        return bool((obj[1:] < obj[0]).all())
+
     def model_step(self):
         """Quadratic response-surface step from the target, once per target.
 

@@ -235,6 +235,11 @@ class CountingOracle(_Counting):
         flat = np.flatnonzero(self._seen)
         return flat, self._obj[flat].copy(), self._viol[flat].copy()
 
+    def lookup(self, indices) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(objective, violation, evaluated) of designs as held; no request is counted."""
+        flat = self.space.flat(indices)
+        return self._obj[flat].copy(), self._viol[flat].copy(), self._seen[flat].copy()
+
     def evaluate(self, indices):
         """``(objective, violation, valid, evaluated)`` of integer indices (N, 4)."""
         flat = self.space.flat(indices)

@@ -146,6 +146,17 @@ class SwarmConfig:
     #: evaluate this many scrambled-Sobol designs (a space-filling sample) before the
     #: first swarm: basin seeds on every bump, not only where the swarm flies (0: none)
     initial_sample: int = 0
+    #: an *interior peak* is a feasible design strictly better than all its axis
+    #: neighbours, none of them infeasible or off the box: the landscape then has optima
+    #: away from the constraint boundary, which the boundary polish assumes it has not.
+    #: Climb this many basin seeds before the first polish of a run, to look for one
+    peak_probe_climbs: int = 0
+    #: once a basin climb has ended at an interior peak: evaluate this many scrambled-Sobol
+    #: designs (once per run) and climb peak_climbs basin seeds before every later polish
+    peak_sample: int = 0
+    peak_climbs: int = 0
+    #: once an interior peak is seen, polish a swarm's best only when it is the best so far
+    peak_polish_best_only: bool = False
     #: before a target's polish, fit full quadratics of the objective and of the violation
     #: to the evaluations nearest to it (at least model_points each, unit value
     #: coordinates) and evaluate, best predicted first, up to model_tries unevaluated
@@ -170,9 +181,10 @@ class SwarmConfig:
         if self.model_points < 1 or self.model_tries < 1 or self.model_margin < 0:
             raise RequestError('model_points and model_tries must be positive, '
                                'model_margin zero or positive')
-        if min(self.initial_sample, self.climbs_before_polish) < 0:
-            raise RequestError('initial_sample and climbs_before_polish must be zero or '
-                               'positive')
+        if min(self.initial_sample, self.climbs_before_polish, self.peak_probe_climbs,
+               self.peak_sample, self.peak_climbs) < 0:
+            raise RequestError('initial_sample, climbs_before_polish, peak_probe_climbs, '
+                               'peak_sample and peak_climbs must be zero or positive')
         if self.basin_climbs < 0:
             raise RequestError('basin_climbs must be zero or positive')
         if self.basin_pool < 1:
@@ -234,10 +246,16 @@ VARIANTS['recommended-v6'] = replace(VARIANTS['recommended-v5'], slice_probe_nei
 #: recommended-v6 whose target inside the long dimension searches the boundary along it
 #: from each blocked side (eighth round), kept for comparison.
 VARIANTS['recommended-v7'] = replace(VARIANTS['recommended-v6'], cross_lines=True)
-#: recommended-v7 with a quadratic response-surface step from every target (ninth round,
-#: chosen on the tuning half; docs/optimizer.md).  The tenth round's initial sample and
-#: early climbs (``initial_sample``, ``climbs_before_polish``) are options, not part of it.
-VARIANTS['recommended'] = replace(VARIANTS['recommended-v7'], model_step=True)
+#: recommended-v7 with a quadratic response-surface step from every target (ninth round),
+#: kept for comparison.
+VARIANTS['recommended-v8'] = replace(VARIANTS['recommended-v7'], model_step=True)
+#: recommended-v8 that looks for an interior peak with up to three basin climbs before its
+#: first polish and, once a climb has ended at one, evaluates 128 Sobol designs and climbs
+#: 16 basin seeds before every later polish (eleventh round, chosen on the tuning half;
+#: docs/optimizer.md).  The tenth round's unconditional sample and early climbs
+#: (``initial_sample``, ``climbs_before_polish``) are options, not part of it.
+VARIANTS['recommended'] = replace(VARIANTS['recommended-v8'], peak_probe_climbs=3,
+                                  peak_sample=128, peak_climbs=16)
 
 
 def swarm_config_digest(variant: str = 'improved', overrides: Optional[Mapping] = None) -> str:
@@ -302,6 +320,8 @@ class Engine:
         self.stop_reason = None
         self.local = LocalPhases(self)
         self.climbed = set()          # flat keys of basin seeds climbed and where they ended
+        self.peak = None              # flat key of the first interior peak a climb ended at
+        self.peak_sampled = False
 
     # --- the surface the local phases use --------------------------------
     def evaluate(self, designs):
@@ -429,10 +449,25 @@ class Engine:
     def _restart(self, sbest: ops.Best) -> bool:
         """Local phases before a restart (improved variants); False when the run stops."""
         cfg = self.cfg
-        early = min(cfg.climbs_before_polish, cfg.basin_climbs)
-        if early and self.coords.discrete and not self._climb_basins(early):
+        discrete = self.coords.discrete
+        if (discrete and cfg.peak_probe_climbs and self.n_restarts == 0 and self.peak is None
+                and not self._climb_basins(cfg.peak_probe_climbs, until_peak=True)):
             return False
-        if cfg.polish_swarm_best and sbest.idx is not None:
+        if discrete and self.peak is not None and cfg.peak_sample and not self.peak_sampled:
+            self.peak_sampled = True
+            if not self._sample(cfg.peak_sample):
+                return False
+        early = min(cfg.climbs_before_polish, cfg.basin_climbs)
+        if self.peak is not None:
+            early = max(early, cfg.peak_climbs)
+        if early and discrete and not self._climb_basins(early):
+            return False
+        polish_sbest = cfg.polish_swarm_best and sbest.idx is not None
+        if (polish_sbest and self.peak is not None and cfg.peak_polish_best_only
+                and self.best.idx is not None
+                and tuple(sbest.idx) != tuple(self.best.idx)):
+            polish_sbest = False
+        if polish_sbest:
             self.focus = ops.Best(self.space.dim)
             self.focus.offer(sbest.obj, sbest.viol, self.coords.position_of(sbest.idx),
                              sbest.idx)
@@ -442,21 +477,23 @@ class Engine:
                 return False
         if (cfg.local_search or cfg.boundary_trace) and not self.local.polish():
             return False
-        if (cfg.basin_climbs > early and self.coords.discrete
+        if (cfg.basin_climbs > early and discrete
                 and not self._climb_basins(cfg.basin_climbs - early)):
             return False
         self.n_restarts += 1
         self._record('restart', np.zeros((0, self.space.dim)))
         return True
 
-    def _climb_basins(self, n: Optional[int] = None) -> bool:
+    def _climb_basins(self, n: Optional[int] = None, until_peak: bool = False) -> bool:
         """Line-climb from n (default basin_climbs) best basin seeds not climbed yet.
 
         False when the run stops.  Seeds are found again after every climb: a climb's
         evaluations can show that the next seed sits on the slope of a basin already
-        climbed.
+        climbed.  ``until_peak``: stop once a climb has ended at an interior peak.
         """
         for _ in range(self.cfg.basin_climbs if n is None else n):
+            if until_peak and self.peak is not None:
+                return True
             flat, obj, viol = self.counting.evaluated_designs()
             feasible = viol <= 0
             flat, obj, viol = flat[feasible], obj[feasible], viol[feasible]
@@ -473,16 +510,19 @@ class Engine:
             self.focus = ops.Best(self.space.dim)
             self.focus.offer(obj[k], viol[k], self.coords.position_of(indices[k]), indices[k])
             ok = self.local.climb()
-            self.climbed.add(int(self.space.flat(self.focus.idx[None, :])[0]))
+            end = int(self.space.flat(self.focus.idx[None, :])[0])
+            self.climbed.add(end)
+            if ok and self.peak is None and self.local.interior_peak(self.focus.idx):
+                self.peak = end
             self.focus = None
             if not ok:
                 return False
         return True
 
-    def _sample(self) -> bool:
-        """Evaluate the initial space-filling sample; False when the run stops."""
-        idx = ops.init_indices(self.rng, np.array(self.space.shape), self.cfg.initial_sample,
-                               'sobol')
+    def _sample(self, n: Optional[int] = None) -> bool:
+        """Evaluate n (default initial_sample) Sobol designs; False when the run stops."""
+        idx = ops.init_indices(self.rng, np.array(self.space.shape),
+                               self.cfg.initial_sample if n is None else n, 'sobol')
         obj, viol, _, evaluated = self.evaluate(idx)
         self.offer_best(idx, obj, viol, evaluated)
         return self.tick('sample', self.space.values(idx))

@@ -1,0 +1,150 @@
+"""The interior-peak check of Hi-PSO (eleventh round, docs/optimizer.md "Eleventh round").
+
+The boundary polish (trace, slice walk and survey) assumes the optimum lies on the
+constraint boundary.  A basin climb that ends at an *interior peak* (feasible, every axis
+neighbour inside the box, evaluated, feasible and worse) shows that the landscape has
+optima away from it.  With the ``peak_*`` settings (part of ``recommended`` since that
+round; ``recommended-v8`` is the same without them) the run then evaluates a space-filling
+sample once and climbs basin seeds before every later polish.
+"""
+
+from hesa_optimizer_pkg.core import landscapes as LS
+from hesa_optimizer_pkg.core import operators as ops
+from hesa_optimizer_pkg.core import oracle as orc
+from hesa_optimizer_pkg.core import pso as P
+from hesa_optimizer_pkg.core.errors import RequestError
+import numpy as np
+from optimizer_synthetic import hits_at_budget
+import pytest
+from test_basin_climbs import _engine, _two_bumps
+from test_slice_walk import _space, SHAPE
+
+PEAK = {'peak_probe_climbs': 3, 'peak_sample': 128, 'peak_climbs': 16}
+
+
+def _evaluate(engine, rows):
+    engine.evaluate(np.array(rows, dtype=np.int64))
+
+
+def _neighbours(center, shape=SHAPE):
+    out = []
+    for i in range(len(shape)):
+        for s in (1, -1):
+            q = list(center)
+            q[i] += s
+            out.append(q)
+    return out
+
+
+def _peaked(space, violation_at=()):
+    """_two_bumps' landscape plus a design inside the box above everything: (1, 2, 20, 6)."""
+    base = _two_bumps(space)
+    objective, violation = base.objective.copy(), np.zeros(base.objective.size)
+    objective[space.flat(np.array([CENTRE]))] = objective.max() + 0.01
+    if violation_at:
+        violation[space.flat(np.array(violation_at))] = 1.0
+    return orc.CountingOracle(orc.TableOracle(space, objective, violation,
+                                              np.ones(objective.size, bool)))
+
+
+CENTRE = [1, 2, 20, 6]
+
+
+def test_an_interior_peak_needs_every_neighbour_evaluated_feasible_and_worse():
+    space = _space()
+    oracle = _peaked(space)
+    engine = _engine(oracle)
+    centre = np.array(CENTRE)
+    # nothing evaluated: not a peak, and the check evaluates nothing
+    assert not engine.local.interior_peak(centre)
+    assert oracle.n_evaluations == 0
+    _evaluate(engine, [CENTRE] + _neighbours(CENTRE)[:-1])
+    assert not engine.local.interior_peak(centre), 'one neighbour not evaluated yet'
+    _evaluate(engine, _neighbours(CENTRE)[-1:])
+    n = oracle.n_evaluations
+    assert engine.local.interior_peak(centre)
+    assert oracle.n_evaluations == n
+    # a slope: a neighbour is better
+    slope = [1, 2, 21, 6]
+    _evaluate(engine, [slope] + _neighbours(slope))
+    assert not engine.local.interior_peak(np.array(slope))
+    # the narrow bump's top (2, 3, 34, 8) is better than its neighbours, but its bore and
+    # displacement are the box's last candidates: a peak on the box edge is not interior
+    top = [2, 3, 34, 8]
+    _evaluate(engine, [top] + [q for q in _neighbours(top)
+                               if all(0 <= v < n for v, n in zip(q, SHAPE))])
+    assert not engine.local.interior_peak(np.array(top))
+    # an infeasible neighbour makes the centre a boundary point
+    bounded = _peaked(space, violation_at=_neighbours(CENTRE)[:1])
+    engine = _engine(bounded)
+    _evaluate(engine, [CENTRE] + _neighbours(CENTRE))
+    assert not engine.local.interior_peak(centre)
+
+
+def _phases(result):
+    return [h.phase for h in result.history]
+
+
+def test_a_climb_that_ends_at_an_interior_peak_starts_the_sample_and_early_climbs():
+    table = LS.synthetic_table('multimodal', [522])
+    oracle = orc.CountingOracle(table.oracle(0), budget=826)
+    engines = []
+    r = _run(oracle, engines, **PEAK)
+    engine = engines[0]
+    assert engine.peak is not None and engine.peak_sampled
+    peak = table.space.unflat([engine.peak])[0]
+    assert engine.local.interior_peak(peak)
+    phases = _phases(r)
+    # the probe climbs come before the first trace, the sample after them
+    assert phases.index('climb') < phases.index('sample') < phases.index('trace'), phases
+    assert phases.count('sample') == 1
+    assert oracle.n_evaluations == 826
+
+
+def _run(oracle, engines, seed=0, **overrides):
+    cfg = P.resolve_config('recommended', **overrides)
+    coords = ops.coordinates_for(oracle.space, cfg.coordinates, cfg.snap_positions)
+    engine = P.Engine(oracle, cfg, np.random.default_rng(seed), coords)
+    engines.append(engine)
+    return engine.solve()
+
+
+def test_a_boundary_optimum_never_starts_the_sample():
+    """The twin-like synthetic family: optimum on a monotone constraint's boundary."""
+    table = LS.synthetic_table('interior-monotone', [11])
+    for seed in range(3):
+        oracle = orc.CountingOracle(table.oracle(0), budget=826)
+        engines = []
+        r = _run(oracle, engines, seed=seed, **PEAK)
+        assert engines[0].peak is None and 'sample' not in _phases(r)
+
+
+def test_recommended_is_v8_with_the_peak_settings():
+    assert P.VARIANTS['recommended'] == P.resolve_config('recommended-v8', **PEAK)
+    table = LS.synthetic_table('multimodal', [522])
+    a = P.hi_pso(orc.CountingOracle(table.oracle(0), budget=400), variant='recommended-v8',
+                 seed=1)
+    b = P.hi_pso(orc.CountingOracle(table.oracle(0), budget=400), variant='recommended',
+                 seed=1, peak_probe_climbs=0, peak_sample=0, peak_climbs=0)
+    assert [h.n_evaluations for h in a.history] == [h.n_evaluations for h in b.history]
+    assert a.best_objective == b.best_objective
+
+
+@pytest.mark.parametrize('field', ['peak_probe_climbs', 'peak_sample', 'peak_climbs'])
+def test_bad_peak_settings_are_refused(field):
+    with pytest.raises(RequestError, match=field):
+        P.SwarmConfig(**{field: -1})
+
+
+def test_the_peak_settings_find_bumps_the_polish_left_unclimbed():
+    """``recommended`` against ``recommended-v8`` (no peak settings), tuning instances.
+
+    ``syn-multimodal-t4`` s502, s510, s522, run seeds 0-9: measured 27 of 30 against 12
+    (s502 10 against 3); the test asks for 10 more.
+    """
+    hits = {True: 0, False: 0}
+    for s in (502, 510, 522):
+        table = LS.synthetic_table('multimodal', [s])
+        for on in hits:
+            hits[on] += hits_at_budget(table, 'recommended' if on else 'recommended-v8')
+    assert hits[True] >= hits[False] + 10, hits
