@@ -125,7 +125,8 @@ HI_PSO_METHODS = {
                                                  'climbs_before_polish': 2}),
     # eleventh round (docs/optimizer.md): a sample and early climbs only once a basin climb
     # has ended at an interior peak, looked for by peak_probe_climbs climbs before the
-    # first polish; try-peak-3 became `recommended`
+    # first polish; try-survey-climb (try-peak-3 whose survey line-climbs from its best
+    # probe) became `recommended`
     'try-peak-2': ('recommended-v8', {'peak_probe_climbs': 2, 'peak_sample': 128,
                                       'peak_climbs': 16}),
     'try-peak-1': ('recommended-v8', {'peak_probe_climbs': 1, 'peak_sample': 128,
@@ -143,6 +144,8 @@ HI_PSO_METHODS = {
                                            'peak_climbs': 16}),
     'try-peak-2-c32': ('recommended-v8', {'peak_probe_climbs': 2, 'peak_sample': 128,
                                           'peak_climbs': 32}),
+    'try-survey-climb': ('recommended-v8', {'peak_probe_climbs': 3, 'peak_sample': 128,
+                                            'peak_climbs': 16, 'survey_line_climb': True}),
 }
 MAIN_METHODS = ('recommended', 'hi-pso-improved', 'hi-pso-study', 'pso', 'scipy-de',
                 'pymoo-pso', 'optuna-tpe', 'random')

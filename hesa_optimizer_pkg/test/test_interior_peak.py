@@ -119,13 +119,15 @@ def test_a_boundary_optimum_never_starts_the_sample():
         assert engines[0].peak is None and 'sample' not in _phases(r)
 
 
-def test_recommended_is_v8_with_the_peak_settings():
-    assert P.VARIANTS['recommended'] == P.resolve_config('recommended-v8', **PEAK)
+def test_recommended_is_v8_with_the_peak_settings_and_the_survey_line_climb():
+    assert P.VARIANTS['recommended'] == P.resolve_config('recommended-v8', **PEAK,
+                                                         survey_line_climb=True)
     table = LS.synthetic_table('multimodal', [522])
     a = P.hi_pso(orc.CountingOracle(table.oracle(0), budget=400), variant='recommended-v8',
                  seed=1)
     b = P.hi_pso(orc.CountingOracle(table.oracle(0), budget=400), variant='recommended',
-                 seed=1, peak_probe_climbs=0, peak_sample=0, peak_climbs=0)
+                 seed=1, peak_probe_climbs=0, peak_sample=0, peak_climbs=0,
+                 survey_line_climb=False)
     assert [h.n_evaluations for h in a.history] == [h.n_evaluations for h in b.history]
     assert a.best_objective == b.best_objective
 

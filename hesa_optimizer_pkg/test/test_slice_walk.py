@@ -331,3 +331,38 @@ def test_cross_lines_find_the_tread_optimum_within_the_budget(tread_table):
     hits = {v: hits_at_budget(tread_table, v) for v in ('recommended', 'recommended-v6')}
     # measured 10 against 3
     assert hits['recommended'] >= 9 and hits['recommended-v6'] <= hits['recommended'] - 4, hits
+
+
+def _inside_peak_table(space):
+    """_two_basin_table's slices, each line's optimum two L steps inside its boundary.
+
+    Along the gear ratio (L) the objective peaks two candidates below the last feasible
+    one (h25 C5, the eleventh round: n_g 29 optimal, 31 the boundary).
+    """
+    b, d, g, k = np.meshgrid(*[np.arange(n) for n in SHAPE], indexing='ij')
+    coupling = (g + 1.0) * (k + 1.0) * SCALE[b, d] * 0.4
+    edge = np.minimum(np.floor(BOUND / ((k + 1.0) * SCALE[b, d] * 0.4)) - 1.0,
+                      SHAPE[2] - 1)                                  # last feasible g
+    basins = np.maximum(8e-4 - 4e-4 * (np.abs(b - 2) + np.abs(d - 3)),
+                        5e-4 - 4e-4 * (b + d))
+    objective = 0.5 + basins + 1e-6 * k - 1e-5 * (g - (edge - 2.0)) ** 2
+    violation = np.maximum(0.0, coupling / BOUND - 1.0)
+    return orc.TableOracle(space, objective.ravel(), violation.ravel(),
+                           np.ones(objective.size, bool)), edge
+
+
+@pytest.mark.parametrize('climb', [False, True])
+def test_the_survey_line_climb_reaches_an_optimum_inside_the_boundary(climb):
+    table, edge = _inside_peak_table(_space())
+    oracle = orc.CountingOracle(table)
+    # probes gallop from the target's L (no warm start), so they pass the inner optimum by
+    eng = _engine(oracle, slice_survey=2, survey_line_climb=climb, survey_warm_start=False)
+    start = np.array([0, 0, int(edge[0, 0, 0, 9]), 9])
+    _offer_start(eng, oracle, start)
+    assert eng.local.walk()
+    assert tuple(eng.best.idx[:2]) == (2, 3)
+    # the survey's best probe: slice (2, 3) at the target's k_t, on its boundary g = 10;
+    # the line's optimum two steps inside it is evaluated only by the line climb
+    assert edge[2, 3, 0, 9] == 10
+    inner = np.array([[2, 3, 8, 9]])
+    assert bool(oracle.is_cached(inner)[0]) is climb

@@ -430,6 +430,12 @@ LANDSCAPES: Dict[str, Landscape] = {ls.name: ls for ls in (
               '2 m, c+ = 1.9e4 N s/m',
               overrides={'hpa_volume_m3': 0.25e-3, 'pipe_length_m': 2.0},
               damping_bound=1.9e4),
+    # eleventh round: built as a held-out check (its h25) with hesa sweep --params, below
+    # target, then used to choose the survey's line climb (so moved to the tuning half)
+    Landscape('twin-gear-motor-hpa-v0-0.45l-bound-1.65e4', 'tuning', 'gear-motor preset, '
+              'HPA volume 0.45 l, c+ = 1.65e4 N s/m',
+              overrides={'preset': 'gear-motor', 'hpa_volume_m3': 0.45e-3},
+              damping_bound=1.65e4),
     # fifth round: fresh synthetic instances (the first ones had become easy for the tuned
     # variant: 1,338 of 1,350 tuning hits, while 20 new multimodal instances gave 74 %)
     *_synthetic_instances('t3', 'tuning', _FIFTH_TUNING_SEEDS, _FIFTH_MULTIMODAL_SEEDS),

@@ -284,6 +284,12 @@ class LocalPhases:
             found = self._survey_slices(plane, slice_dims)
             if found is None:
                 return False
+            if d and found and self.cfg.survey_line_climb:
+                # the best probe is a boundary point; the line's optimum can sit a few
+                # steps inside it, where one line climb reaches it before the walks
+                ok, _, _ = self._line_climb(found[0].copy(), long_dim)
+                if not ok:
+                    return False
             for start in found[:self.cfg.slice_survey] if d else ():
                 key = self._walk_key(d, start[slice_dims])
                 if key not in self.polished:

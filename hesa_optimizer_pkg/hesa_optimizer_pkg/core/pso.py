@@ -119,6 +119,9 @@ class SwarmConfig:
     #: no feasible design: past the edge of a small feasible set, the remaining slices
     #: would only spend the budget (0: survey every slice)
     survey_miss_limit: int = 0
+    #: after a boundary survey, one line climb along the long dimension from its best
+    #: probe (the line's optimum can sit a few steps inside the boundary), before the walks
+    survey_line_climb: bool = False
     #: with slice_walk: before the neighbour slices of the target are walked, probe each at
     #: the target's short-dimension value (one boundary search) and walk them best probe
     #: first (a neighbour slice's optimum near the target's line is reached for a few
@@ -251,11 +254,12 @@ VARIANTS['recommended-v7'] = replace(VARIANTS['recommended-v6'], cross_lines=Tru
 VARIANTS['recommended-v8'] = replace(VARIANTS['recommended-v7'], model_step=True)
 #: recommended-v8 that looks for an interior peak with up to three basin climbs before its
 #: first polish and, once a climb has ended at one, evaluates 128 Sobol designs and climbs
-#: 16 basin seeds before every later polish (eleventh round, chosen on the tuning half;
-#: docs/optimizer.md).  The tenth round's unconditional sample and early climbs
-#: (``initial_sample``, ``climbs_before_polish``) are options, not part of it.
+#: 16 basin seeds before every later polish; its boundary survey line-climbs from its best
+#: probe (eleventh round, chosen on the tuning half; docs/optimizer.md).  The tenth
+#: round's unconditional sample and early climbs (``initial_sample``,
+#: ``climbs_before_polish``) are options, not part of it.
 VARIANTS['recommended'] = replace(VARIANTS['recommended-v8'], peak_probe_climbs=3,
-                                  peak_sample=128, peak_climbs=16)
+                                  peak_sample=128, peak_climbs=16, survey_line_climb=True)
 
 
 def swarm_config_digest(variant: str = 'improved', overrides: Optional[Mapping] = None) -> str:
