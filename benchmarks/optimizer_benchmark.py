@@ -54,6 +54,12 @@ NEAR = (1e-6, 1e-5)
 #: Points of the anytime curves (unique evaluations).
 CURVE_POINTS = (10, 20, 50, 100, 200, 300, 413, 600, 826, 1200, 1652, 2500, 4131)
 
+
+def _peak(probe, sample=128, climbs=16, **more):
+    """Return an eleventh-round method's overrides: the interior-peak settings, and more."""
+    return {'peak_probe_climbs': probe, 'peak_sample': sample, 'peak_climbs': climbs, **more}
+
+
 #: Hi-PSO variants and ablations: name -> (variant, overrides)
 HI_PSO_METHODS = {
     'hi-pso-study': ('study', {}),
@@ -127,25 +133,16 @@ HI_PSO_METHODS = {
     # has ended at an interior peak, looked for by peak_probe_climbs climbs before the
     # first polish; try-survey-climb (try-peak-3 whose survey line-climbs from its best
     # probe) became `recommended`
-    'try-peak-2': ('recommended-v8', {'peak_probe_climbs': 2, 'peak_sample': 128,
-                                      'peak_climbs': 16}),
-    'try-peak-1': ('recommended-v8', {'peak_probe_climbs': 1, 'peak_sample': 128,
-                                      'peak_climbs': 16}),
-    'try-peak-0': ('recommended-v8', {'peak_sample': 128, 'peak_climbs': 16}),
-    'try-peak-4': ('recommended-v8', {'peak_probe_climbs': 4, 'peak_sample': 128,
-                                      'peak_climbs': 16}),
-    'try-peak-3': ('recommended-v8', {'peak_probe_climbs': 3, 'peak_sample': 128,
-                                      'peak_climbs': 16}),
-    'try-peak-8': ('recommended-v8', {'peak_probe_climbs': 8, 'peak_sample': 128,
-                                      'peak_climbs': 16}),
-    'try-peak-4-s64': ('recommended-v8', {'peak_probe_climbs': 4, 'peak_sample': 64,
-                                          'peak_climbs': 16}),
-    'try-peak-2-s256': ('recommended-v8', {'peak_probe_climbs': 2, 'peak_sample': 256,
-                                           'peak_climbs': 16}),
-    'try-peak-2-c32': ('recommended-v8', {'peak_probe_climbs': 2, 'peak_sample': 128,
-                                          'peak_climbs': 32}),
-    'try-survey-climb': ('recommended-v8', {'peak_probe_climbs': 3, 'peak_sample': 128,
-                                            'peak_climbs': 16, 'survey_line_climb': True}),
+    'try-peak-0': ('recommended-v8', _peak(0)),
+    'try-peak-1': ('recommended-v8', _peak(1)),
+    'try-peak-2': ('recommended-v8', _peak(2)),
+    'try-peak-3': ('recommended-v8', _peak(3)),
+    'try-peak-4': ('recommended-v8', _peak(4)),
+    'try-peak-8': ('recommended-v8', _peak(8)),
+    'try-peak-4-s64': ('recommended-v8', _peak(4, sample=64)),
+    'try-peak-2-s256': ('recommended-v8', _peak(2, sample=256)),
+    'try-peak-2-c32': ('recommended-v8', _peak(2, climbs=32)),
+    'try-survey-climb': ('recommended-v8', _peak(3, survey_line_climb=True)),
 }
 MAIN_METHODS = ('recommended', 'hi-pso-improved', 'hi-pso-study', 'pso', 'scipy-de',
                 'pymoo-pso', 'optuna-tpe', 'random')

@@ -9,7 +9,6 @@ sample once and climbs basin seeds before every later polish.
 """
 
 from hesa_optimizer_pkg.core import landscapes as LS
-from hesa_optimizer_pkg.core import operators as ops
 from hesa_optimizer_pkg.core import oracle as orc
 from hesa_optimizer_pkg.core import pso as P
 from hesa_optimizer_pkg.core.errors import RequestError
@@ -102,9 +101,7 @@ def test_a_climb_that_ends_at_an_interior_peak_starts_the_sample_and_early_climb
 
 
 def _run(oracle, engines, seed=0, **overrides):
-    cfg = P.resolve_config('recommended', **overrides)
-    coords = ops.coordinates_for(oracle.space, cfg.coordinates, cfg.snap_positions)
-    engine = P.Engine(oracle, cfg, np.random.default_rng(seed), coords)
+    engine = _engine(oracle, seed=seed, **overrides)
     engines.append(engine)
     return engine.solve()
 

@@ -93,6 +93,13 @@ class LocalPhases:
         self.nonmonotone = 0          # traced lines where feasibility was not monotone
         self.surveyed = False         # the slice survey runs once per run
         self.inside_at = None         # flat index of the last target inside the plane
+        steps = np.eye(self.space.dim, dtype=np.int64)
+        self.axis_steps = np.concatenate([steps, -steps])     # +-1 along each axis
+
+    def _axis_neighbours(self, center):
+        """Return center's 2 x dim axis neighbours (+-1 step) and which lie inside the box."""
+        near = np.asarray(center, dtype=np.int64)[None, :] + self.axis_steps
+        return near, np.all((near >= 0) & (near < self.shape), axis=1)
 
     def _flat_key(self, idx) -> int:
         """Flat index of one design's indices (the key of ``polished`` and ``inside_at``)."""
@@ -115,9 +122,8 @@ class LocalPhases:
             if key in self.polished:
                 return True
             if self.cfg.descent == 'coordinate':
-                near = center[None, :] + axis
-                near = near[np.all((near >= 0) & (near < self.shape), axis=1)]
-                offsets = axis if not np.all(eng.cached(near)) else ring
+                near, inside = self._axis_neighbours(center)
+                offsets = axis if not np.all(eng.cached(near[inside])) else ring
             cand = center[None, :] + offsets
             cand = cand[np.all((cand >= 0) & (cand < self.shape), axis=1)]
             obj, viol, _, evaluated = eng.evaluate(cand)
@@ -601,17 +607,11 @@ class LocalPhases:
         Feasible, every axis neighbour inside the box, evaluated, feasible and strictly
         worse.  A climb's last pass evaluates every axis neighbour of where it ends.
         """
-        eng = self.engine
-        center = np.array(idx, dtype=np.int64)
-        rows = [center]
-        for i in range(self.space.dim):
-            for s in (1, -1):
-                q = center.copy()
-                q[i] += s
-                if not 0 <= q[i] < self.shape[i]:
-                    return False
-                rows.append(q)
-        obj, viol, evaluated = eng.counting.lookup(np.array(rows))
+        near, inside = self._axis_neighbours(idx)
+        if not inside.all():
+            return False
+        obj, viol, evaluated = self.engine.counting.lookup(
+            np.concatenate([np.asarray(idx, dtype=np.int64)[None, :], near]))
         if not evaluated.all() or (viol > 0).any():
             return False
         return bool((obj[1:] < obj[0]).all())

@@ -158,8 +158,6 @@ class SwarmConfig:
     #: designs (once per run) and climb peak_climbs basin seeds before every later polish
     peak_sample: int = 0
     peak_climbs: int = 0
-    #: once an interior peak is seen, polish a swarm's best only when it is the best so far
-    peak_polish_best_only: bool = False
     #: before a target's polish, fit full quadratics of the objective and of the violation
     #: to the evaluations nearest to it (at least model_points each, unit value
     #: coordinates) and evaluate, best predicted first, up to model_tries unevaluated
@@ -466,12 +464,7 @@ class Engine:
             early = max(early, cfg.peak_climbs)
         if early and discrete and not self._climb_basins(early):
             return False
-        polish_sbest = cfg.polish_swarm_best and sbest.idx is not None
-        if (polish_sbest and self.peak is not None and cfg.peak_polish_best_only
-                and self.best.idx is not None
-                and tuple(sbest.idx) != tuple(self.best.idx)):
-            polish_sbest = False
-        if polish_sbest:
+        if cfg.polish_swarm_best and sbest.idx is not None:
             self.focus = ops.Best(self.space.dim)
             self.focus.offer(sbest.obj, sbest.viol, self.coords.position_of(sbest.idx),
                              sbest.idx)
