@@ -74,6 +74,7 @@ HI_PSO_METHODS = {
     'recommended-v6': ('recommended-v6', {}),
     'recommended-v7': ('recommended-v7', {}),
     'recommended-v8': ('recommended-v8', {}),
+    'recommended-v9': ('recommended-v9', {}),
     # ablations of the improved variant
     'abl-no-trace': ('improved', {'boundary_trace': False}),
     'abl-no-trace-no-ls': ('improved', {'boundary_trace': False, 'local_search': False}),
@@ -143,6 +144,12 @@ HI_PSO_METHODS = {
     'try-peak-2-s256': ('recommended-v8', _peak(2, sample=256)),
     'try-peak-2-c32': ('recommended-v8', _peak(2, climbs=32)),
     'try-survey-climb': ('recommended-v8', _peak(3, survey_line_climb=True)),
+    # twelfth round (docs/optimizer.md): a cap on each swarm's iterations; try-swarm-10
+    # became `recommended`
+    **{'try-swarm-%d' % n: ('recommended-v9', {'swarm_max_iterations': n})
+       for n in (4, 6, 8, 10, 12, 16, 24)},
+    'try-pattern': ('recommended', {'descent_pattern': True}),
+    'try-pattern-v9': ('recommended-v9', {'descent_pattern': True}),
 }
 MAIN_METHODS = ('recommended', 'hi-pso-improved', 'hi-pso-study', 'pso', 'scipy-de',
                 'pymoo-pso', 'optuna-tpe', 'random')

@@ -57,8 +57,12 @@ CASES = (
      {'initial_sample': 32, 'climbs_before_polish': 2, 'n_particles': 6}),
     # recorded when the interior-peak check became part of `recommended` (2026-12-13,
     # eleventh round)
-    ('peak-budget', 'hi-pso', 'recommended', 400, {}),
-    ('peak-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
+    ('peak-budget', 'hi-pso', 'recommended-v9', 400, {}),
+    ('peak-small', 'hi-pso', 'recommended-v9', 250, {'n_particles': 6}),
+    # recorded when the ten-iteration swarm cap became part of `recommended` (2026-12-13,
+    # twelfth round)
+    ('cap-budget', 'hi-pso', 'recommended', 400, {}),
+    ('cap-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
 )
 SEEDS = (0, 1, 7)
 

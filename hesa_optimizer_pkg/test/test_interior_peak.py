@@ -4,8 +4,9 @@ The boundary polish (trace, slice walk and survey) assumes the optimum lies on t
 constraint boundary.  A basin climb that ends at an *interior peak* (feasible, every axis
 neighbour inside the box, evaluated, feasible and worse) shows that the landscape has
 optima away from it.  With the ``peak_*`` settings (part of ``recommended`` since that
-round; ``recommended-v8`` is the same without them) the run then evaluates a space-filling
-sample once and climbs basin seeds before every later polish.
+round, as in ``recommended-v9``; ``recommended-v8`` is the same without them) the run
+then evaluates a space-filling sample once and climbs basin seeds before every later
+polish.
 """
 
 from hesa_optimizer_pkg.core import landscapes as LS
@@ -116,13 +117,13 @@ def test_a_boundary_optimum_never_starts_the_sample():
         assert engines[0].peak is None and 'sample' not in _phases(r)
 
 
-def test_recommended_is_v8_with_the_peak_settings_and_the_survey_line_climb():
-    assert P.VARIANTS['recommended'] == P.resolve_config('recommended-v8', **PEAK,
-                                                         survey_line_climb=True)
+def test_v9_is_v8_with_the_peak_settings_and_the_survey_line_climb():
+    assert P.VARIANTS['recommended-v9'] == P.resolve_config('recommended-v8', **PEAK,
+                                                            survey_line_climb=True)
     table = LS.synthetic_table('multimodal', [522])
     a = P.hi_pso(orc.CountingOracle(table.oracle(0), budget=400), variant='recommended-v8',
                  seed=1)
-    b = P.hi_pso(orc.CountingOracle(table.oracle(0), budget=400), variant='recommended',
+    b = P.hi_pso(orc.CountingOracle(table.oracle(0), budget=400), variant='recommended-v9',
                  seed=1, peak_probe_climbs=0, peak_sample=0, peak_climbs=0,
                  survey_line_climb=False)
     assert [h.n_evaluations for h in a.history] == [h.n_evaluations for h in b.history]
@@ -136,7 +137,7 @@ def test_bad_peak_settings_are_refused(field):
 
 
 def test_the_peak_settings_find_bumps_the_polish_left_unclimbed():
-    """``recommended`` against ``recommended-v8`` (no peak settings), tuning instances.
+    """``recommended-v9`` against ``recommended-v8`` (no peak settings), tuning instances.
 
     ``syn-multimodal-t4`` s502, s510, s522, run seeds 0-9: measured 27 of 30 against 12
     (s502 10 against 3); the test asks for 10 more.
@@ -145,5 +146,5 @@ def test_the_peak_settings_find_bumps_the_polish_left_unclimbed():
     for s in (502, 510, 522):
         table = LS.synthetic_table('multimodal', [s])
         for on in hits:
-            hits[on] += hits_at_budget(table, 'recommended' if on else 'recommended-v8')
+            hits[on] += hits_at_budget(table, 'recommended-v9' if on else 'recommended-v8')
     assert hits[True] >= hits[False] + 10, hits

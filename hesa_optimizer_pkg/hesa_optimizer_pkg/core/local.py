@@ -135,6 +135,28 @@ class LocalPhases:
                 return False
             if not improved and (confirm or not np.all(evaluated)):
                 return True
+            if improved and self.cfg.descent_pattern and not self._pattern_moves(center):
+                return False
+
+    def _pattern_moves(self, center) -> bool:
+        """Repeat the step that just improved the target while it goes on improving.
+
+        Hooke-Jeeves' pattern move: one evaluation per step along the last step (a
+        diagonal one found by the Moore ring costs up to 80 otherwise; a staircase
+        boundary is walked that way step by step).  False when the run must stop.
+        """
+        eng = self.engine
+        step = np.asarray(eng.target.idx, dtype=np.int64) - np.asarray(center, dtype=np.int64)
+        while True:
+            q = np.asarray(eng.target.idx, dtype=np.int64) + step
+            if not np.all((q >= 0) & (q < self.shape)) or eng.cached(q[None, :])[0]:
+                return True
+            obj, viol, _, evaluated = eng.evaluate(q[None, :])
+            improved = eng.offer_best(q[None, :], obj, viol, evaluated)
+            if not eng.tick('local', self.space.values(q[None, :])):
+                return False
+            if not improved:
+                return True
 
     # --- constraint-boundary tracing ------------------------------------
     def _evaluate_one(self, pos):

@@ -80,6 +80,10 @@ class SwarmConfig:
     stall_iterations: int = 10
     #: restart the swarm after this many iterations without improving its best
     restart_patience: Optional[int] = None
+    #: with restart_patience: restart a swarm after this many iterations even while it
+    #: still improves (None: no cap); a swarm creeping up a long slope by small steps
+    #: otherwise spends the budget the local phases need
+    swarm_max_iterations: Optional[int] = None
     #: descend the Moore neighbourhood of the best design before each restart
     local_search: bool = False
     #: trace the constraint boundary through the best design before each restart
@@ -89,6 +93,9 @@ class SwarmConfig:
     #: descent neighbourhood: 'moore' (all 3^4 - 1 neighbours every step) or 'coordinate'
     #: (the 2 x 4 axis neighbours while they improve, the Moore ring only to confirm)
     descent: str = 'moore'
+    #: after a descent step that improved the target, repeat it while it improves (one
+    #: evaluation per step: Hooke-Jeeves' pattern move), before the next neighbourhood
+    descent_pattern: bool = False
     #: polish (trace + descent) each swarm's own best before its restart, not only the
     #: best design so far (basin hopping: a new basin is refined even if not yet the best)
     polish_swarm_best: bool = False
@@ -188,6 +195,8 @@ class SwarmConfig:
                                'peak_sample and peak_climbs must be zero or positive')
         if self.basin_climbs < 0:
             raise RequestError('basin_climbs must be zero or positive')
+        if self.swarm_max_iterations is not None and self.swarm_max_iterations < 1:
+            raise RequestError('swarm_max_iterations must be positive (or None: no cap)')
         if self.basin_pool < 1:
             raise RequestError('basin_pool must be positive')
         if not 0 < self.basin_radius <= 2:
@@ -253,11 +262,13 @@ VARIANTS['recommended-v8'] = replace(VARIANTS['recommended-v7'], model_step=True
 #: recommended-v8 that looks for an interior peak with up to three basin climbs before its
 #: first polish and, once a climb has ended at one, evaluates 128 Sobol designs and climbs
 #: 16 basin seeds before every later polish; its boundary survey line-climbs from its best
-#: probe (eleventh round, chosen on the tuning half; docs/optimizer.md).  The tenth
-#: round's unconditional sample and early climbs (``initial_sample``,
-#: ``climbs_before_polish``) are options, not part of it.
-VARIANTS['recommended'] = replace(VARIANTS['recommended-v8'], peak_probe_climbs=3,
-                                  peak_sample=128, peak_climbs=16, survey_line_climb=True)
+#: probe (eleventh round), kept for comparison.  The tenth round's unconditional sample and
+#: early climbs (``initial_sample``, ``climbs_before_polish``) are options, not part of it.
+VARIANTS['recommended-v9'] = replace(VARIANTS['recommended-v8'], peak_probe_climbs=3,
+                                     peak_sample=128, peak_climbs=16, survey_line_climb=True)
+#: recommended-v9 whose swarms restart after at most ten iterations, improving or not
+#: (twelfth round, chosen on the tuning half; docs/optimizer.md).
+VARIANTS['recommended'] = replace(VARIANTS['recommended-v9'], swarm_max_iterations=10)
 
 
 def swarm_config_digest(variant: str = 'improved', overrides: Optional[Mapping] = None) -> str:
@@ -412,6 +423,7 @@ class Engine:
         no_improve = 0
         stall = 0
         idx, values, x = self.coords.snap(x)
+        first_iteration = self.iteration
         while True:
             before = self.n_unique()
             obj, viol, _, evaluated = self.evaluate(values if idx is None else idx)
@@ -437,7 +449,10 @@ class Engine:
                 return None
             restart = (cfg.restart_patience is not None
                        and (no_improve >= cfg.restart_patience
-                            or stall >= cfg.stall_iterations))
+                            or stall >= cfg.stall_iterations
+                            or (cfg.swarm_max_iterations is not None
+                                and self.iteration - first_iteration
+                                >= cfg.swarm_max_iterations)))
             if restart:
                 return sbest
             if stall >= cfg.stall_iterations:
