@@ -144,12 +144,14 @@ HI_PSO_METHODS = {
     'try-peak-2-s256': ('recommended-v8', _peak(2, sample=256)),
     'try-peak-2-c32': ('recommended-v8', _peak(2, climbs=32)),
     'try-survey-climb': ('recommended-v8', _peak(3, survey_line_climb=True)),
-    # twelfth round (docs/optimizer.md): a cap on each swarm's iterations (try-swarm-10
-    # became `recommended`) and the descent's pattern move (not adopted)
+    # twelfth round (docs/optimizer.md): a cap on each swarm's iterations, the descent's
+    # pattern move (not adopted) and a walk of a target the cross lines moved;
+    # try-rewalk (try-swarm-10 + the walk) became `recommended`
     **{'try-swarm-%d' % n: ('recommended-v9', {'swarm_max_iterations': n})
        for n in (4, 6, 8, 10, 12, 16, 24)},
-    'try-pattern': ('recommended', {'descent_pattern': True}),
+    'try-pattern': ('recommended-v9', {'swarm_max_iterations': 10, 'descent_pattern': True}),
     'try-pattern-v9': ('recommended-v9', {'descent_pattern': True}),
+    'try-rewalk': ('recommended-v9', {'swarm_max_iterations': 10, 'cross_lines_rewalk': True}),
 }
 MAIN_METHODS = ('recommended', 'hi-pso-improved', 'hi-pso-study', 'pso', 'scipy-de',
                 'pymoo-pso', 'optuna-tpe', 'random')

@@ -61,8 +61,13 @@ CASES = (
     ('peak-small', 'hi-pso', 'recommended-v9', 250, {'n_particles': 6}),
     # recorded when the ten-iteration swarm cap became part of `recommended` (2026-12-13,
     # twelfth round)
-    ('cap-budget', 'hi-pso', 'recommended', 400, {}),
-    ('cap-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
+    ('cap-budget', 'hi-pso', 'recommended-v9', 400, {'swarm_max_iterations': 10}),
+    ('cap-small', 'hi-pso', 'recommended-v9', 250,
+     {'swarm_max_iterations': 10, 'n_particles': 6}),
+    # recorded when the walk of a target the cross lines moved became part of
+    # `recommended` (2026-12-13, twelfth round)
+    ('rewalk-budget', 'hi-pso', 'recommended', 400, {}),
+    ('rewalk-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
 )
 SEEDS = (0, 1, 7)
 

@@ -93,6 +93,7 @@ class LocalPhases:
         self.nonmonotone = 0          # traced lines where feasibility was not monotone
         self.surveyed = False         # the slice survey runs once per run
         self.inside_at = None         # flat index of the last target inside the plane
+        self.crossed = False          # the last walk's cross lines moved the target
         steps = np.eye(self.space.dim, dtype=np.int64)
         self.axis_steps = np.concatenate([steps, -steps])     # +-1 along each axis
 
@@ -279,7 +280,8 @@ class LocalPhases:
         ``slice_interior_edge`` only when it sits at an end of S (a polish that ends inside
         the plane gives the survey up for the run).  With ``cross_lines`` a target inside L
         first searches the boundary along L on each blocked side (:meth:`_cross_lines`); if
-        that moves the target, the polish goes on from there.  Returns False when the
+        that moves the target, the polish goes on from there (``cross_lines_rewalk``: with
+        a trace and a walk of the new target before any descent).  Returns False when the
         budget is spent.
         """
         eng = self.engine
@@ -295,6 +297,7 @@ class LocalPhases:
             if moved is None:
                 return False
             if moved:
+                self.crossed = True
                 return True          # the polish goes on from the new target
         if d is None:
             if not self.cfg.slice_interior:
@@ -754,9 +757,12 @@ class LocalPhases:
                 self.polished.add(('trace', start))
                 if not eng.tick('trace', self.space.values(eng.target.idx[None, :])):
                     return False
+            self.crossed = False
             if self.walk_enabled and not self.walk():
                 eng.stop_reason = eng.stop_reason or StopReason.BUDGET_EXHAUSTED
                 return False
+            if self.crossed and self.cfg.cross_lines_rewalk:
+                continue             # the new target is traced and walked before a descent
             if self.cfg.local_search and not self.descend():
                 return False
             if self._flat_key(eng.target.idx) == start:

@@ -138,6 +138,9 @@ class SwarmConfig:
     #: from each infeasible axis neighbour (a blocked side), once per target: the boundary
     #: on the blocked line can sit a wide staircase tread away (:meth:`.local.LocalPhases.walk`)
     cross_lines: bool = False
+    #: with cross_lines: a target the cross lines moved is traced and walked (the next
+    #: polish pass) before any descent from it
+    cross_lines_rewalk: bool = False
     #: with init='spread': uniform draws per restart particle, the farthest one kept
     spread_draws: int = 64
     #: before each restart, climb from this many *basin seeds* not climbed before: evaluated
@@ -266,9 +269,11 @@ VARIANTS['recommended-v8'] = replace(VARIANTS['recommended-v7'], model_step=True
 #: early climbs (``initial_sample``, ``climbs_before_polish``) are options, not part of it.
 VARIANTS['recommended-v9'] = replace(VARIANTS['recommended-v8'], peak_probe_climbs=3,
                                      peak_sample=128, peak_climbs=16, survey_line_climb=True)
-#: recommended-v9 whose swarms restart after at most ten iterations, improving or not
-#: (twelfth round, chosen on the tuning half; docs/optimizer.md).
-VARIANTS['recommended'] = replace(VARIANTS['recommended-v9'], swarm_max_iterations=10)
+#: recommended-v9 whose swarms restart after at most ten iterations, improving or not,
+#: and whose polish traces and walks a target that the cross lines moved before descending
+#: from it (twelfth round, chosen on the tuning half; docs/optimizer.md).
+VARIANTS['recommended'] = replace(VARIANTS['recommended-v9'], swarm_max_iterations=10,
+                                  cross_lines_rewalk=True)
 
 
 def swarm_config_digest(variant: str = 'improved', overrides: Optional[Mapping] = None) -> str:
