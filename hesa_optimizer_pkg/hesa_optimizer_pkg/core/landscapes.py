@@ -20,7 +20,7 @@ Method defaults are chosen on the ``tuning`` half only; results are reported on 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 import hashlib
 import json
 import os
@@ -436,28 +436,6 @@ LANDSCAPES: Dict[str, Landscape] = {ls.name: ls for ls in (
               'HPA volume 0.45 l, c+ = 1.65e4 N s/m',
               overrides={'preset': 'gear-motor', 'hpa_volume_m3': 0.45e-3},
               damping_bound=1.65e4),
-    # twelfth round: the objective eta_load on other twins (the optimum's k_t moves inside
-    # its range: the load is matched, not maximal); held-out gear-motor variants had missed
-    Landscape('twin-gear-motor-eta-load-bound-1.3e4', 'tuning', 'gear-motor preset, '
-              'c+ = 1.3e4 N s/m, objective eta_load',
-              overrides={'preset': 'gear-motor'}, damping_bound=1.3e4, objective='eta_load'),
-    Landscape('twin-gear-motor-rex-12-eta-load-bound-1.7e4', 'tuning', 'gear-motor preset, '
-              'R_ex = 12 Ohm, c+ = 1.7e4 N s/m, objective eta_load',
-              overrides={'preset': 'gear-motor', 'external_resistance_ohm': 12.0},
-              damping_bound=1.7e4, objective='eta_load'),
-    Landscape('twin-gear-motor-rex-30-eta-load-bound-1.7e4', 'tuning', 'gear-motor preset, '
-              'R_ex = 30 Ohm, c+ = 1.7e4 N s/m, objective eta_load',
-              overrides={'preset': 'gear-motor', 'external_resistance_ohm': 30.0},
-              damping_bound=1.7e4, objective='eta_load'),
-    Landscape('twin-gear-motor-hpa-v0-0.45l-eta-load-bound-1.65e4', 'tuning', 'gear-motor '
-              'preset, HPA volume 0.45 l, c+ = 1.65e4 N s/m, objective eta_load',
-              overrides={'preset': 'gear-motor', 'hpa_volume_m3': 0.45e-3},
-              damping_bound=1.65e4, objective='eta_load'),
-    Landscape('twin-rex-15-eta-load-bound-1.5e4', 'tuning', 'R_ex = 15 Ohm, c+ = 1.5e4 N s/m, '
-              'objective eta_load', overrides={'external_resistance_ohm': 15.0},
-              damping_bound=1.5e4, objective='eta_load'),
-    Landscape('twin-eta-load-bound-1.4e4', 'tuning', 'c+ = 1.4e4 N s/m, objective eta_load',
-              damping_bound=1.4e4, objective='eta_load'),
     # fifth round: fresh synthetic instances (the first ones had become easy for the tuned
     # variant: 1,338 of 1,350 tuning hits, while 20 new multimodal instances gave 74 %)
     *_synthetic_instances('t3', 'tuning', _FIFTH_TUNING_SEEDS, _FIFTH_MULTIMODAL_SEEDS),
@@ -538,27 +516,32 @@ LANDSCAPES: Dict[str, Landscape] = {ls.name: ls for ls in (
               'pre-charge 2.5e5 Pa, c+ = 2.1e4 N s/m',
               overrides={'external_resistance_ohm': 8.0, 'hpa_precharge_pressure_pa': 2.5e5},
               damping_bound=2.1e4),
-    # twelfth round: eta_load on evaluation-half twins (defined before the round's tuning)
-    Landscape('twin-gear-motor-eta-load-bound-1.5e4', 'evaluation', 'gear-motor preset, '
-              'c+ = 1.5e4 N s/m, objective eta_load',
-              overrides={'preset': 'gear-motor'}, damping_bound=1.5e4, objective='eta_load'),
-    Landscape('twin-gear-motor-hpa-p0-4e5-eta-load-bound-1.4e4', 'evaluation', 'gear-motor '
-              'preset, HPA pre-charge 4e5 Pa, c+ = 1.4e4 N s/m, objective eta_load',
-              overrides={'preset': 'gear-motor', 'hpa_precharge_pressure_pa': 4.0e5},
-              damping_bound=1.4e4, objective='eta_load'),
-    Landscape('twin-gear-motor-rex-25-eta-load-bound-1.6e4', 'evaluation', 'gear-motor '
-              'preset, R_ex = 25 Ohm, c+ = 1.6e4 N s/m, objective eta_load',
-              overrides={'preset': 'gear-motor', 'external_resistance_ohm': 25.0},
-              damping_bound=1.6e4, objective='eta_load'),
-    Landscape('twin-gear-motor-hpa-v0-0.2l-eta-load-bound-1.2e4', 'evaluation', 'gear-motor '
-              'preset, HPA volume 0.2 l, c+ = 1.2e4 N s/m, objective eta_load',
-              overrides={'preset': 'gear-motor', 'hpa_volume_m3': 0.2e-3},
-              damping_bound=1.2e4, objective='eta_load'),
-    Landscape('twin-rex-30-eta-load-bound-1.3e4', 'evaluation', 'R_ex = 30 Ohm, '
-              'c+ = 1.3e4 N s/m, objective eta_load',
-              overrides={'external_resistance_ohm': 30.0}, damping_bound=1.3e4,
-              objective='eta_load'),
 )}
+
+
+#: Twelfth round: the objective eta_load on twins of the suite (the optimum's k_t moves
+#: inside its range: the load is matched, not maximal; held-out gear-motor variants had
+#: missed).  Name -> the landscape whose twin, cycles and bound it shares; it joins that
+#: landscape's half.  Defined before the round's tuning.
+ETA_LOAD_TWINS = {
+    'twin-gear-motor-eta-load-bound-1.3e4': 'twin-gear-motor-bound-1.3e4',
+    'twin-gear-motor-rex-12-eta-load-bound-1.7e4': 'twin-gear-motor-rex-12-bound-1.7e4',
+    'twin-gear-motor-rex-30-eta-load-bound-1.7e4': 'twin-gear-motor-rex-30-bound-1.7e4',
+    'twin-gear-motor-hpa-v0-0.45l-eta-load-bound-1.65e4':
+        'twin-gear-motor-hpa-v0-0.45l-bound-1.65e4',
+    'twin-rex-15-eta-load-bound-1.5e4': 'twin-rex-15-bound-1.5e4',
+    'twin-eta-load-bound-1.4e4': 'twin-bound-1.4e4',
+    'twin-gear-motor-eta-load-bound-1.5e4': 'twin-gear-motor-bound-1.5e4',
+    'twin-gear-motor-hpa-p0-4e5-eta-load-bound-1.4e4': 'twin-gear-motor-hpa-p0-4e5-bound-1.4e4',
+    'twin-gear-motor-rex-25-eta-load-bound-1.6e4': 'twin-gear-motor-rex-25-bound-1.6e4',
+    'twin-gear-motor-hpa-v0-0.2l-eta-load-bound-1.2e4':
+        'twin-gear-motor-hpa-v0-0.2l-bound-1.2e4',
+    'twin-rex-30-eta-load-bound-1.3e4': 'twin-rex-30-bound-1.3e4',
+}
+LANDSCAPES.update({
+    name: replace(LANDSCAPES[base], name=name, objective='eta_load',
+                  description=LANDSCAPES[base].description + ', objective eta_load')
+    for name, base in ETA_LOAD_TWINS.items()})
 
 
 def halves() -> Dict[str, List[str]]:
