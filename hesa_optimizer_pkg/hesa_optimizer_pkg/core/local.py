@@ -97,10 +97,14 @@ class LocalPhases:
         steps = np.eye(self.space.dim, dtype=np.int64)
         self.axis_steps = np.concatenate([steps, -steps])     # +-1 along each axis
 
+    def _in_box(self, designs) -> np.ndarray:
+        """Which rows of designs (N, dim indices) lie inside the box."""
+        return np.all((designs >= 0) & (designs < self.shape), axis=1)
+
     def _axis_neighbours(self, center):
         """Return center's 2 x dim axis neighbours (+-1 step) and which lie inside the box."""
         near = np.asarray(center, dtype=np.int64)[None, :] + self.axis_steps
-        return near, np.all((near >= 0) & (near < self.shape), axis=1)
+        return near, self._in_box(near)
 
     def _flat_key(self, idx) -> int:
         """Flat index of one design's indices (the key of ``polished`` and ``inside_at``)."""
@@ -126,7 +130,7 @@ class LocalPhases:
                 near, inside = self._axis_neighbours(center)
                 offsets = axis if not np.all(eng.cached(near[inside])) else ring
             cand = center[None, :] + offsets
-            cand = cand[np.all((cand >= 0) & (cand < self.shape), axis=1)]
+            cand = cand[self._in_box(cand)]
             obj, viol, _, evaluated = eng.evaluate(cand)
             improved = eng.offer_best(cand, obj, viol, evaluated)
             confirm = offsets is ring
@@ -149,12 +153,12 @@ class LocalPhases:
         eng = self.engine
         step = np.asarray(eng.target.idx, dtype=np.int64) - np.asarray(center, dtype=np.int64)
         while True:
-            q = np.asarray(eng.target.idx, dtype=np.int64) + step
-            if not np.all((q >= 0) & (q < self.shape)) or eng.cached(q[None, :])[0]:
+            q = (np.asarray(eng.target.idx, dtype=np.int64) + step)[None, :]
+            if not self._in_box(q)[0] or eng.cached(q)[0]:
                 return True
-            obj, viol, _, evaluated = eng.evaluate(q[None, :])
-            improved = eng.offer_best(q[None, :], obj, viol, evaluated)
-            if not eng.tick('local', self.space.values(q[None, :])):
+            obj, viol, _, evaluated = eng.evaluate(q)
+            improved = eng.offer_best(q, obj, viol, evaluated)
+            if not eng.tick('local', self.space.values(q)):
                 return False
             if not improved:
                 return True
