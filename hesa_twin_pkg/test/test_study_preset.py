@@ -15,6 +15,14 @@ REFERENCE = Path(__file__).parent / 'data' / 'study_reference.npz'
 #: pressure is found between grid points).
 INTENDED = {(0, j) for j in range(6)} | {(1, 2)}
 
+#: End-of-period differences (start minus end state) are rounding-dominated: a last-bit
+#: change in the periodic solve (another CPU's vector paths: measured on an AMD EPYC host,
+#: 4e-9 relative in the residual, 2e-6 in a 2e-8 J gas-energy change) moves them far more
+#: than 1e-12 of their own size.  They are compared to 1e-12 of their scale instead: the
+#: residual (dimensionless, scaled) absolutely, the energy changes to the row's e_mech_j.
+ROUNDING_DOMINATED = {'steady_residual': None, 'e_rotor_kinetic_change_j': 'e_mech_j',
+                      'e_gas_energy_change_j': 'e_mech_j'}
+
 
 @pytest.fixture(scope='module')
 def pair(params):
@@ -35,7 +43,11 @@ def test_study_preset_equals_main_to_1e12(pair):
         if name in ('designs', 'cycles', 'reason', 'periods', 'max_pressure_pa'):
             continue
         a, b = ref[name][keep], getattr(res, name)[keep]
-        scale = np.maximum(np.abs(a), 1e-300)
+        if name in ROUNDING_DOMINATED:
+            base = ROUNDING_DOMINATED[name]
+            scale = np.ones_like(a) if base is None else np.abs(ref[base][keep])
+        else:
+            scale = np.maximum(np.abs(a), 1e-300)
         assert np.all(np.abs(a - b) <= 1e-12 * scale), name
         compared += 1
     assert compared >= 25
