@@ -75,6 +75,7 @@ HI_PSO_METHODS = {
     'recommended-v7': ('recommended-v7', {}),
     'recommended-v8': ('recommended-v8', {}),
     'recommended-v9': ('recommended-v9', {}),
+    'recommended-v10': ('recommended-v10', {}),
     # ablations of the improved variant
     'abl-no-trace': ('improved', {'boundary_trace': False}),
     'abl-no-trace-no-ls': ('improved', {'boundary_trace': False, 'local_search': False}),
@@ -152,6 +153,9 @@ HI_PSO_METHODS = {
     'try-pattern': ('recommended-v9', {'swarm_max_iterations': 10, 'descent_pattern': True}),
     'try-pattern-v9': ('recommended-v9', {'descent_pattern': True}),
     'try-rewalk': ('recommended-v9', {'swarm_max_iterations': 10, 'cross_lines_rewalk': True}),
+    # thirteenth round (docs/optimizer.md): the pass after the cross lines walks without
+    # the trace; it became `recommended`
+    'try-rewalk-no-trace': ('recommended-v10', {'rewalk_trace': False}),
 }
 MAIN_METHODS = ('recommended', 'hi-pso-improved', 'hi-pso-study', 'pso', 'scipy-de',
                 'pymoo-pso', 'optuna-tpe', 'random')

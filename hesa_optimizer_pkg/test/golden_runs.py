@@ -66,8 +66,12 @@ CASES = (
      {'swarm_max_iterations': 10, 'n_particles': 6}),
     # recorded when the walk of a target the cross lines moved became part of
     # `recommended` (2026-12-13, twelfth round)
-    ('rewalk-budget', 'hi-pso', 'recommended', 400, {}),
-    ('rewalk-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
+    ('rewalk-budget', 'hi-pso', 'recommended-v10', 400, {}),
+    ('rewalk-small', 'hi-pso', 'recommended-v10', 250, {'n_particles': 6}),
+    # recorded when the walk without a trace after the cross lines became part of
+    # `recommended` (2026-12-21, thirteenth round)
+    ('walk-only-budget', 'hi-pso', 'recommended', 400, {}),
+    ('walk-only-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
 )
 SEEDS = (0, 1, 7)
 

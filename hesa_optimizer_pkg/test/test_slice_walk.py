@@ -327,9 +327,11 @@ def test_without_cross_lines_the_walk_leaves_the_tread_target_where_it_is(tread_
     assert np.array_equal(eng.best.idx, TREAD_RUNNER_UP)
 
 
-@pytest.mark.parametrize('rewalk', [False, True])
-def test_a_target_the_cross_lines_moved_is_walked_before_a_descent(tread_table, rewalk):
-    eng, oracle = _tread_engine(tread_table, cross_lines_rewalk=rewalk, model_step=False)
+@pytest.mark.parametrize('rewalk,rewalk_trace', [(False, True), (True, True), (True, False)])
+def test_a_target_the_cross_lines_moved_is_walked_before_a_descent(tread_table, rewalk,
+                                                                   rewalk_trace):
+    eng, oracle = _tread_engine(tread_table, cross_lines_rewalk=rewalk, model_step=False,
+                                rewalk_trace=rewalk_trace)
     calls = []
     for name in ('trace', 'walk', 'descend'):
         def spy(_name=name, _method=getattr(eng.local, name)):
@@ -340,10 +342,16 @@ def test_a_target_the_cross_lines_moved_is_walked_before_a_descent(tread_table, 
     moved = tuple(int(i) for i in TREAD_OPTIMUM)
     first = calls.index(next(c for c in calls if c[1] == moved))
     # the cross lines of the first walk move the runner-up to the optimum; then either a
-    # descent from it at once or (rewalk) the next polish pass: a trace and a walk first
+    # descent from it at once or (rewalk) the next polish pass: a trace (unless
+    # rewalk_trace is off) and a walk first
     assert calls[:first] == [('trace', tuple(TREAD_RUNNER_UP)), ('walk', tuple(TREAD_RUNNER_UP))]
-    expected = [('trace', moved), ('walk', moved)] if rewalk else [('descend', moved)]
+    expected = [('descend', moved)]
+    if rewalk:
+        expected = [('trace', moved), ('walk', moved)] if rewalk_trace else [('walk', moved)]
     assert calls[first:first + len(expected)] == expected, calls
+    if rewalk and not rewalk_trace:
+        # the moved target is traced later in the polish only if a descent moves it again
+        assert ('trace', moved) not in calls
 
 
 def test_cross_lines_find_the_tread_optimum_within_the_budget(tread_table):

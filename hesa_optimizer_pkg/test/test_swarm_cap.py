@@ -53,11 +53,16 @@ def test_a_capped_swarm_restarts_after_that_many_iterations():
     assert max(free) > 4
 
 
-def test_recommended_is_v9_with_a_ten_iteration_swarm_cap_and_the_rewalk():
-    assert P.VARIANTS['recommended'] == P.resolve_config(
+def test_v10_is_v9_with_a_ten_iteration_swarm_cap_and_the_rewalk():
+    assert P.VARIANTS['recommended-v10'] == P.resolve_config(
         'recommended-v9', swarm_max_iterations=10, cross_lines_rewalk=True)
     v9 = P.VARIANTS['recommended-v9']
     assert v9.swarm_max_iterations is None and not v9.cross_lines_rewalk
+
+
+def test_recommended_is_v10_whose_rewalk_skips_the_trace():
+    assert P.VARIANTS['recommended'] == P.resolve_config('recommended-v10', rewalk_trace=False)
+    assert P.VARIANTS['recommended-v10'].rewalk_trace
 
 
 def test_bad_swarm_cap_is_refused():

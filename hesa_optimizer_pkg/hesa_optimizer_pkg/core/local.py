@@ -742,6 +742,7 @@ class LocalPhases:
     def polish(self) -> bool:
         """Boundary trace, walk, then descent, until none improves; False when the run stops."""
         eng = self.engine
+        rewalk = False               # this pass follows cross lines that moved the target
         while True:
             if eng.target.idx is None:
                 return True
@@ -753,7 +754,8 @@ class LocalPhases:
                     return False
                 if moved:
                     continue
-            if self.trace_enabled and ('trace', start) not in self.polished:
+            if (self.trace_enabled and ('trace', start) not in self.polished
+                    and not (rewalk and not self.cfg.rewalk_trace)):
                 if not self.trace():
                     eng.tick('trace', self.space.values(eng.target.idx[None, :]))
                     eng.stop_reason = eng.stop_reason or StopReason.BUDGET_EXHAUSTED
@@ -765,7 +767,8 @@ class LocalPhases:
             if self.walk_enabled and not self.walk():
                 eng.stop_reason = eng.stop_reason or StopReason.BUDGET_EXHAUSTED
                 return False
-            if self.crossed and self.cfg.cross_lines_rewalk:
+            rewalk = self.crossed and self.cfg.cross_lines_rewalk
+            if rewalk:
                 continue             # the new target is traced and walked before a descent
             if self.cfg.local_search and not self.descend():
                 return False

@@ -141,6 +141,8 @@ class SwarmConfig:
     #: with cross_lines: a target the cross lines moved is traced and walked (the next
     #: polish pass) before any descent from it
     cross_lines_rewalk: bool = False
+    #: with cross_lines_rewalk: that pass also traces the new target (False: walk only)
+    rewalk_trace: bool = True
     #: with init='spread': uniform draws per restart particle, the farthest one kept
     spread_draws: int = 64
     #: before each restart, climb from this many *basin seeds* not climbed before: evaluated
@@ -271,9 +273,12 @@ VARIANTS['recommended-v9'] = replace(VARIANTS['recommended-v8'], peak_probe_clim
                                      peak_sample=128, peak_climbs=16, survey_line_climb=True)
 #: recommended-v9 whose swarms restart after at most ten iterations, improving or not,
 #: and whose polish traces and walks a target that the cross lines moved before descending
-#: from it (twelfth round, chosen on the tuning half; docs/optimizer.md).
-VARIANTS['recommended'] = replace(VARIANTS['recommended-v9'], swarm_max_iterations=10,
-                                  cross_lines_rewalk=True)
+#: from it (twelfth round), kept for comparison.
+VARIANTS['recommended-v10'] = replace(VARIANTS['recommended-v9'], swarm_max_iterations=10,
+                                      cross_lines_rewalk=True)
+#: recommended-v10 whose pass after the cross lines walks the moved target without tracing
+#: it first (thirteenth round, chosen on the tuning half; docs/optimizer.md).
+VARIANTS['recommended'] = replace(VARIANTS['recommended-v10'], rewalk_trace=False)
 
 
 def swarm_config_digest(variant: str = 'improved', overrides: Optional[Mapping] = None) -> str:
