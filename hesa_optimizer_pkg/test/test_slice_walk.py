@@ -350,7 +350,7 @@ def test_a_target_the_cross_lines_moved_is_walked_before_a_descent(tread_table, 
         expected = [('trace', moved), ('walk', moved)] if rewalk_trace else [('walk', moved)]
     assert calls[first:first + len(expected)] == expected, calls
     if rewalk and not rewalk_trace:
-        # the moved target is traced later in the polish only if a descent moves it again
+        # nor later: a target is traced only at the start of a pass that is no rewalk
         assert ('trace', moved) not in calls
 
 

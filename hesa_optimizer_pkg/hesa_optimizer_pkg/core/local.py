@@ -285,8 +285,8 @@ class LocalPhases:
         the plane gives the survey up for the run).  With ``cross_lines`` a target inside L
         first searches the boundary along L on each blocked side (:meth:`_cross_lines`); if
         that moves the target, the polish goes on from there (``cross_lines_rewalk``: with
-        a trace and a walk of the new target before any descent).  Returns False when the
-        budget is spent.
+        a walk of the new target, after a trace with ``rewalk_trace``, before any
+        descent).  Returns False when the budget is spent.
         """
         eng = self.engine
         if eng.target.idx is None or eng.target.viol > 0 or self.space.dim < 3:
@@ -754,8 +754,8 @@ class LocalPhases:
                     return False
                 if moved:
                     continue
-            if (self.trace_enabled and ('trace', start) not in self.polished
-                    and not (rewalk and not self.cfg.rewalk_trace)):
+            trace_now = not rewalk or self.cfg.rewalk_trace
+            if self.trace_enabled and trace_now and ('trace', start) not in self.polished:
                 if not self.trace():
                     eng.tick('trace', self.space.values(eng.target.idx[None, :]))
                     eng.stop_reason = eng.stop_reason or StopReason.BUDGET_EXHAUSTED
@@ -769,7 +769,7 @@ class LocalPhases:
                 return False
             rewalk = self.crossed and self.cfg.cross_lines_rewalk
             if rewalk:
-                continue             # the new target is traced and walked before a descent
+                continue             # the new target is walked (rewalk_trace: traced first)
             if self.cfg.local_search and not self.descend():
                 return False
             if self._flat_key(eng.target.idx) == start:
