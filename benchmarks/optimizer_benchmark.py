@@ -76,6 +76,7 @@ HI_PSO_METHODS = {
     'recommended-v8': ('recommended-v8', {}),
     'recommended-v9': ('recommended-v9', {}),
     'recommended-v10': ('recommended-v10', {}),
+    'recommended-v11': ('recommended-v11', {}),
     # ablations of the improved variant
     'abl-no-trace': ('improved', {'boundary_trace': False}),
     'abl-no-trace-no-ls': ('improved', {'boundary_trace': False, 'local_search': False}),
@@ -156,6 +157,9 @@ HI_PSO_METHODS = {
     # thirteenth round (docs/optimizer.md): the pass after the cross lines walks without
     # the trace; it became `recommended`
     'try-rewalk-no-trace': ('recommended-v10', {'rewalk_trace': False}),
+    # fourteenth round: every boundary walk of a slice ends with a line climb from its
+    # best design; it became `recommended`
+    'try-walk-line-climb': ('recommended-v11', {'walk_line_climb': True}),
 }
 MAIN_METHODS = ('recommended', 'hi-pso-improved', 'hi-pso-study', 'pso', 'scipy-de',
                 'pymoo-pso', 'optuna-tpe', 'random')

@@ -70,8 +70,12 @@ CASES = (
     ('rewalk-small', 'hi-pso', 'recommended-v10', 250, {'n_particles': 6}),
     # recorded when the walk without a trace after the cross lines became part of
     # `recommended` (2026-12-21, thirteenth round)
-    ('walk-only-budget', 'hi-pso', 'recommended', 400, {}),
-    ('walk-only-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
+    ('walk-only-budget', 'hi-pso', 'recommended-v11', 400, {}),
+    ('walk-only-small', 'hi-pso', 'recommended-v11', 250, {'n_particles': 6}),
+    # recorded when the line climb at the end of every slice walk became part of
+    # `recommended` (2026-12-21, fourteenth round)
+    ('walk-climb-budget', 'hi-pso', 'recommended', 400, {}),
+    ('walk-climb-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
 )
 SEEDS = (0, 1, 7)
 

@@ -393,3 +393,22 @@ def test_the_survey_line_climb_reaches_an_optimum_inside_the_boundary(climb):
     assert edge[2, 3, 0, 9] == 10
     inner = np.array([[2, 3, 8, 9]])
     assert bool(oracle.is_cached(inner)[0]) is climb
+
+
+@pytest.mark.parametrize('climb', [False, True])
+def test_the_walk_line_climb_reaches_a_slice_optimum_inside_its_boundary(climb):
+    table, edge = _inside_peak_table(_space())
+    oracle = orc.CountingOracle(table)
+    # the survey's best slice (2, 3) is walked; no line climb from the survey's best probe
+    eng = _engine(oracle, slice_survey=1, survey_line_climb=False, survey_warm_start=False,
+                  walk_line_climb=climb)
+    start = np.array([0, 0, int(edge[0, 0, 0, 9]), 9])
+    _offer_start(eng, oracle, start)
+    assert eng.local.walk()
+    # the walk's best boundary design is (2, 3) at the largest k_t; the slice's optimum
+    # sits two L steps inside it, the landscape's optimum
+    k = SHAPE[3] - 1
+    optimum = (2, 3, int(edge[2, 3, 0, k]) - 2, k)
+    assert int(np.argmax(np.where(table.violation <= 0, table.objective, -np.inf))) == int(
+        table.space.flat(np.array([optimum]))[0])
+    assert (tuple(int(v) for v in eng.best.idx) == optimum) is climb

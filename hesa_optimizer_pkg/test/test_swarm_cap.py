@@ -60,9 +60,16 @@ def test_v10_is_v9_with_a_ten_iteration_swarm_cap_and_the_rewalk():
     assert v9.swarm_max_iterations is None and not v9.cross_lines_rewalk
 
 
-def test_recommended_is_v10_whose_rewalk_skips_the_trace():
-    assert P.VARIANTS['recommended'] == P.resolve_config('recommended-v10', rewalk_trace=False)
+def test_v11_is_v10_whose_rewalk_skips_the_trace():
+    assert P.VARIANTS['recommended-v11'] == P.resolve_config('recommended-v10',
+                                                             rewalk_trace=False)
     assert P.VARIANTS['recommended-v10'].rewalk_trace
+
+
+def test_recommended_is_v11_whose_slice_walks_end_with_a_line_climb():
+    assert P.VARIANTS['recommended'] == P.resolve_config('recommended-v11',
+                                                         walk_line_climb=True)
+    assert not P.VARIANTS['recommended-v11'].walk_line_climb
 
 
 def test_bad_swarm_cap_is_refused():

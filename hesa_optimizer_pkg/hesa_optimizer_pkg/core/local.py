@@ -286,7 +286,8 @@ class LocalPhases:
         first searches the boundary along L on each blocked side (:meth:`_cross_lines`); if
         that moves the target, the polish goes on from there (``cross_lines_rewalk``: with
         a walk of the new target, after a trace with ``rewalk_trace``, before any
-        descent).  Returns False when the budget is spent.
+        descent).  With ``walk_line_climb`` every boundary walk of a slice ends with a line
+        climb from that slice's best design.  Returns False when the budget is spent.
         """
         eng = self.engine
         if eng.target.idx is None or eng.target.viol > 0 or self.space.dim < 3:
@@ -511,9 +512,16 @@ class LocalPhases:
         return None
 
     def _walk_slice(self, start, long_dim, short_dim, d) -> bool:
-        """Boundary along long_dim for every short_dim candidate of start's slice."""
+        """Boundary along long_dim for every short_dim candidate of start's slice.
+
+        With ``walk_line_climb`` a boundary walk ends with one line climb along long_dim
+        from the slice's best boundary design: where the objective falls towards the
+        boundary the slice's optimum sits a few steps inside it, which a walk of boundary
+        points never evaluates.
+        """
         n_short = int(self.shape[short_dim])
         eng = self.engine
+        slice_best = None            # (objective, violation, design) of the best line answer
         for step in (1, -1):
             pos = start.copy()
             misses = 0
@@ -528,11 +536,18 @@ class LocalPhases:
                     misses += 1
                 else:
                     pos[long_dim] = q
+                    if d and self.cfg.walk_line_climb:
+                        obj, viol, _, _ = eng.evaluate(pos[None, :])    # cached
+                        if slice_best is None or better(obj[0], viol[0], *slice_best[:2]):
+                            slice_best = (float(obj[0]), float(viol[0]), pos.copy())
                     # a boundary walk follows the whole staircase (its objective is rough);
                     # an interior walk stops after two lines that do not improve
                     misses = 0 if d or eng.target.obj > before else misses + 1
                 if misses >= 2:
                     break
+        if slice_best is not None and slice_best[1] <= 0:
+            ok, _, _ = self._line_climb(slice_best[2], long_dim)
+            return ok
         return True
 
     def _line_best(self, pos, i, d):

@@ -129,6 +129,10 @@ class SwarmConfig:
     #: after a boundary survey, one line climb along the long dimension from its best
     #: probe (the line's optimum can sit a few steps inside the boundary), before the walks
     survey_line_climb: bool = False
+    #: with slice_walk: every boundary walk of a slice ends with one line climb along the
+    #: long dimension from the slice's best boundary design (its optimum can sit a few
+    #: steps inside the boundary, as the survey's best probe's can)
+    walk_line_climb: bool = False
     #: with slice_walk: before the neighbour slices of the target are walked, probe each at
     #: the target's short-dimension value (one boundary search) and walk them best probe
     #: first (a neighbour slice's optimum near the target's line is reached for a few
@@ -277,8 +281,11 @@ VARIANTS['recommended-v9'] = replace(VARIANTS['recommended-v8'], peak_probe_clim
 VARIANTS['recommended-v10'] = replace(VARIANTS['recommended-v9'], swarm_max_iterations=10,
                                       cross_lines_rewalk=True)
 #: recommended-v10 whose pass after the cross lines walks the moved target without tracing
-#: it first (thirteenth round, chosen on the tuning half; docs/optimizer.md).
-VARIANTS['recommended'] = replace(VARIANTS['recommended-v10'], rewalk_trace=False)
+#: it first (thirteenth round), kept for comparison.
+VARIANTS['recommended-v11'] = replace(VARIANTS['recommended-v10'], rewalk_trace=False)
+#: recommended-v11 whose every boundary walk of a slice ends with a line climb from the
+#: slice's best design (fourteenth round, chosen on the tuning half; docs/optimizer.md).
+VARIANTS['recommended'] = replace(VARIANTS['recommended-v11'], walk_line_climb=True)
 
 
 def swarm_config_digest(variant: str = 'improved', overrides: Optional[Mapping] = None) -> str:
