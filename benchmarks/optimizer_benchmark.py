@@ -77,6 +77,7 @@ HI_PSO_METHODS = {
     'recommended-v9': ('recommended-v9', {}),
     'recommended-v10': ('recommended-v10', {}),
     'recommended-v11': ('recommended-v11', {}),
+    'recommended-v12': ('recommended-v12', {}),
     # ablations of the improved variant
     'abl-no-trace': ('improved', {'boundary_trace': False}),
     'abl-no-trace-no-ls': ('improved', {'boundary_trace': False, 'local_search': False}),
@@ -160,6 +161,17 @@ HI_PSO_METHODS = {
     # fourteenth round: every boundary walk of a slice ends with a line climb from its
     # best design; it became `recommended`
     'try-walk-line-climb': ('recommended-v11', {'walk_line_climb': True}),
+    # fifteenth round: a target inside the plane next to an infeasible design keeps the
+    # survey, run from the boundary of its line
+    # fifteenth round (docs/optimizer.md): a blocked target inside the plane keeps the
+    # survey when its line's boundary is at most 3 (81: any number of) n_g steps away;
+    # try-survey-blocked-3 became `recommended`.  The trace that leaves the plane's
+    # boundary to the walk was not adopted
+    **{'try-survey-blocked-%d' % n: ('recommended-v12', {'survey_blocked_steps': n})
+       for n in (3, 81)},
+    'try-trace-leaves-plane': ('recommended-v12', {'trace_leaves_plane': True}),
+    'try-survey-3-trace-leaves-plane': ('recommended-v12', {'survey_blocked_steps': 3,
+                                                            'trace_leaves_plane': True}),
 }
 MAIN_METHODS = ('recommended', 'hi-pso-improved', 'hi-pso-study', 'pso', 'scipy-de',
                 'pymoo-pso', 'optuna-tpe', 'random')

@@ -74,8 +74,16 @@ CASES = (
     ('walk-only-small', 'hi-pso', 'recommended-v11', 250, {'n_particles': 6}),
     # recorded when the line climb at the end of every slice walk became part of
     # `recommended` (2026-12-21, fourteenth round)
-    ('walk-climb-budget', 'hi-pso', 'recommended', 400, {}),
-    ('walk-climb-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
+    ('walk-climb-budget', 'hi-pso', 'recommended-v12', 400, {}),
+    ('walk-climb-small', 'hi-pso', 'recommended-v12', 250, {'n_particles': 6}),
+    # recorded when the survey from a blocked target near its line's boundary became part
+    # of `recommended` (2026-12-21, fifteenth round); with it, the trace that leaves the
+    # plane to the walk (an option, not adopted)
+    ('survey-near-budget', 'hi-pso', 'recommended', 400, {}),
+    ('survey-near-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
+    ('trace-leaves-budget', 'hi-pso', 'recommended', 400, {'trace_leaves_plane': True}),
+    ('trace-leaves-small', 'hi-pso', 'recommended', 250,
+     {'trace_leaves_plane': True, 'n_particles': 6}),
 )
 SEEDS = (0, 1, 7)
 

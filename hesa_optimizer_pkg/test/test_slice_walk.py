@@ -412,3 +412,86 @@ def test_the_walk_line_climb_reaches_a_slice_optimum_inside_its_boundary(climb):
     assert int(np.argmax(np.where(table.violation <= 0, table.objective, -np.inf))) == int(
         table.space.flat(np.array([optimum]))[0])
     assert (tuple(int(v) for v in eng.best.idx) == optimum) is climb
+
+
+@pytest.mark.parametrize('steps', [0, 1, 2, 3])
+def test_a_blocked_target_near_its_boundary_keeps_the_survey(steps):
+    table, edge = _inside_peak_table(_space())
+    # the start: slice (0, 0)'s line optimum at k_t 6, two L steps inside the boundary
+    # (g 34), strictly better than every axis neighbour; the k_t + 1 neighbour and the
+    # next bore's are infeasible: a constraint is near, though the target is inside the plane
+    start = np.array([0, 0, int(edge[0, 0, 0, 6]) - 2, 6])
+    assert tuple(start) == (0, 0, 32, 6) and edge[0, 0, 0, 7] < start[2]
+    oracle = orc.CountingOracle(table)
+    eng = _engine(oracle, slice_survey=1, cross_lines=False,
+                  survey_blocked_steps=steps)
+    _offer_start(eng, oracle, start)
+    assert eng.local.walk()
+    k = SHAPE[3] - 1
+    optimum = (2, 3, int(edge[2, 3, 0, k]) - 2, k)
+    assert int(np.argmax(np.where(table.violation <= 0, table.objective, -np.inf))) == int(
+        table.space.flat(np.array([optimum]))[0])
+    # the boundary (g 34) is two steps away: with survey_blocked_steps >= 2 the survey
+    # runs from it, finds basin (2, 3), and its walk's line climb the optimum; otherwise
+    # the survey is left for a polish that ends here to give up (slice_interior_edge)
+    blocked = steps >= 2
+    assert eng.local.surveyed is blocked
+    assert (tuple(int(v) for v in eng.best.idx) == optimum) is blocked
+    assert (eng.local.inside_at is None) is blocked
+
+
+def test_a_target_inside_the_plane_with_no_infeasible_neighbour_gives_the_survey_up():
+    table, _ = _inside_peak_table(_space())
+    # a line optimum of slice (2, 3) whose axis neighbours are all feasible and worse
+    start = np.array([2, 3, 15, 5])
+    near = start[None, :] + np.concatenate([np.eye(4, dtype=int), -np.eye(4, dtype=int)])
+    near = near[np.all((near >= 0) & (near < SHAPE), axis=1)]
+    flat = table.space.flat(np.concatenate([start[None, :], near]))
+    assert (table.violation[flat] <= 0).all()
+    assert (table.objective[flat[1:]] < table.objective[flat[0]]).all()
+    oracle = orc.CountingOracle(table)
+    eng = _engine(oracle, slice_survey=1, cross_lines=False, survey_blocked_steps=81)
+    _offer_start(eng, oracle, start)
+    assert eng.local.walk()
+    assert not eng.local.surveyed
+    assert eng.local.inside_at == int(flat[0])
+    assert tuple(int(v) for v in eng.best.idx) == tuple(start)
+
+
+def _trace_then_walk(table, start, **overrides):
+    """Trace from start, then walk (the polish's order); (trace evaluations, best)."""
+    oracle = orc.CountingOracle(table)
+    eng = _engine(oracle, **overrides)
+    _offer_start(eng, oracle, start)
+    n0 = oracle.n_evaluations
+    assert eng.local.trace()
+    n_trace = oracle.n_evaluations - n0
+    assert eng.local.walk()
+    return n_trace, eng.best.obj
+
+
+def test_a_trace_that_leaves_the_plane_to_the_walk_costs_less_and_finds_as_much(table):
+    start = _slice_best(table, (0, 0))
+    flat = int(table.space.flat(start[None, :])[0])
+    up = start.copy()
+    up[2] += 1
+    assert table.violation[int(table.space.flat(up[None, :])[0])] > 0   # L is blocked
+    assert table.violation[flat] <= 0
+    full, best_full = _trace_then_walk(table, start)
+    left, best_left = _trace_then_walk(table, start, trace_leaves_plane=True)
+    assert left < full
+    assert best_left == best_full == table.true_optimum()[1]
+
+
+def test_a_trace_with_an_unblocked_long_dimension_keeps_the_plane(table):
+    # a feasible design inside L (its g + 1 neighbour feasible) is traced in full: the walk
+    # would not walk its plane
+    start = _slice_best(table, (0, 0))
+    start[2] -= 3
+    up = start.copy()
+    up[2] += 1
+    assert table.violation[int(table.space.flat(up[None, :])[0])] <= 0
+    full, best_full = _trace_then_walk(table, start)
+    left, best_left = _trace_then_walk(table, start, trace_leaves_plane=True)
+    assert full > 2 * len(SHAPE)           # it traced (more than its axis neighbours)
+    assert (left, best_left) == (full, best_full)

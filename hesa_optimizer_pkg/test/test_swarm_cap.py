@@ -66,10 +66,17 @@ def test_v11_is_v10_whose_rewalk_skips_the_trace():
     assert P.VARIANTS['recommended-v10'].rewalk_trace
 
 
-def test_recommended_is_v11_whose_slice_walks_end_with_a_line_climb():
-    assert P.VARIANTS['recommended'] == P.resolve_config('recommended-v11',
-                                                         walk_line_climb=True)
+def test_v12_is_v11_whose_slice_walks_end_with_a_line_climb():
+    assert P.VARIANTS['recommended-v12'] == P.resolve_config('recommended-v11',
+                                                             walk_line_climb=True)
     assert not P.VARIANTS['recommended-v11'].walk_line_climb
+
+
+def test_recommended_is_v12_that_surveys_from_a_blocked_target_near_its_boundary():
+    assert P.VARIANTS['recommended'] == P.resolve_config('recommended-v12',
+                                                         survey_blocked_steps=3)
+    assert P.VARIANTS['recommended-v12'].survey_blocked_steps == 0
+    assert not P.VARIANTS['recommended'].trace_leaves_plane      # an option, not adopted
 
 
 def test_bad_swarm_cap_is_refused():

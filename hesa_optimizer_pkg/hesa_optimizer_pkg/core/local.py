@@ -219,7 +219,10 @@ class LocalPhases:
         ``trace_patience`` steps without improving the target.  Assumes
         feasibility is monotone along i near the boundary (c_pk grows with the
         gear ratio, k_t, bore and motor displacement); every point is still
-        judged by Deb's rule, so where that fails only evaluations are lost.
+        judged by Deb's rule, so where that fails only evaluations are lost.  With
+        ``trace_leaves_plane`` and the long dimension blocked, the moves within the plane
+        of the two longest dimensions are left to the slice walk that follows (it walks
+        that plane's whole boundary).
         """
         eng = self.engine
         if eng.target.idx is None or eng.target.viol > 0:
@@ -236,8 +239,15 @@ class LocalPhases:
                         return False
                     if not f:
                         blocked.append((i, d))
+        plane = ()
+        if self.cfg.trace_leaves_plane and self.walk_enabled and self.space.dim >= 3:
+            order = np.argsort(-self.shape, kind='stable')
+            if any(i == int(order[0]) for i, _ in blocked):
+                plane = (int(order[0]), int(order[1]))   # walked next, boundary and all
         for i, d in blocked:
             for move in self._moves(i):
+                if i in plane and all(j in plane for j, _ in move):
+                    continue
                 pos = center.copy()
                 fails = 0
                 while fails < self.cfg.trace_patience:
@@ -282,7 +292,10 @@ class LocalPhases:
         With ``slice_survey`` the first walk of a run surveys every slice first; a target
         inside L is surveyed by line climbs (``slice_interior``), with
         ``slice_interior_edge`` only when it sits at an end of S (a polish that ends inside
-        the plane gives the survey up for the run).  With ``cross_lines`` a target inside L
+        the plane gives the survey up for the run; with ``survey_blocked_steps`` a target
+        next to an infeasible design and near its line's boundary is surveyed from that
+        boundary instead, see
+        :meth:`_blocked_side`).  With ``cross_lines`` a target inside L
         first searches the boundary along L on each blocked side (:meth:`_cross_lines`); if
         that moves the target, the polish goes on from there (``cross_lines_rewalk``: with
         a walk of the new target, after a trace with ``rewalk_trace``, before any
@@ -296,6 +309,7 @@ class LocalPhases:
         long_dim, short_dim = int(order[0]), int(order[1])
         slice_dims = [j for j in range(self.space.dim) if j not in (long_dim, short_dim)]
         center = np.array(eng.target.idx, dtype=np.int64)
+        origin = None                # where the survey starts (None: the target)
         d = self._walk_direction(center, long_dim)
         if d is None and self.cfg.cross_lines:
             moved = self._cross_lines(center, long_dim)
@@ -307,17 +321,30 @@ class LocalPhases:
         if d is None:
             if not self.cfg.slice_interior:
                 return True
+            side = 0
             if self.cfg.slice_interior_edge and center[short_dim] not in (
                     0, self.shape[short_dim] - 1):
-                # inside the plane: slices are not this landscape's structure; the survey
-                # is given up if the polish ends here (polish), not at a passing target
-                self.inside_at = self._flat_key(center)
-                return True
-            d = 0                    # interior along L: each line's best by a line climb
+                if (self.cfg.survey_blocked_steps and self.cfg.slice_survey
+                        and not self.surveyed):
+                    side = self._blocked_side(center, long_dim)
+                    if side is None:
+                        return False
+                    if side == 'moved':
+                        return True  # a neighbour was better: the polish goes on from it
+                if not side:
+                    # inside the plane: slices are not this landscape's structure; the
+                    # survey is given up if the polish ends here (polish), not at a
+                    # passing target
+                    self.inside_at = self._flat_key(center)
+                    return True
+            if side:
+                d, origin = side     # survey from the boundary design of the target's line
+            else:
+                d = 0                # interior along L: each line's best by a line climb
         plane = (long_dim, short_dim, d)
         if self.cfg.slice_survey and not self.surveyed:
             self.surveyed = True
-            found = self._survey_slices(plane, slice_dims)
+            found = self._survey_slices(plane, slice_dims, origin)
             if found is None:
                 return False
             if d and found and self.cfg.survey_line_climb:
@@ -335,6 +362,65 @@ class LocalPhases:
         # an interior target keeps the survey's best lines only (offered: the descent goes on
         # from them); walking interior slices line by line costs more than it finds
         return self._climb_slices(plane, slice_dims) if d else True
+
+    def _blocked_side(self, center, long_dim):
+        """Where a target inside the plane is surveyed from (``survey_blocked_steps``).
+
+        Evaluates the target's axis neighbours (the descent would evaluate them next).  With
+        one of them infeasible a constraint is near, and the slices' optima can be boundary
+        designs: a probe ``survey_blocked_steps + 1`` along long_dim on each side, and a
+        bisection where it is infeasible, finds where feasibility ends.  Returns (d, the
+        last feasible design on that side, at most ``survey_blocked_steps`` away; the
+        nearer side), 0 when no neighbour is infeasible or neither side's boundary is that
+        near, 'moved' when a neighbour was better than the target
+        (offered: the polish goes on from it), None when the budget is spent.
+        """
+        eng = self.engine
+        key = self._flat_key(center)
+        near, inside = self._axis_neighbours(center)
+        blocked = False
+        for q in near[inside]:
+            ok, feasible = self._feasible_at(q)
+            if not ok:
+                return None
+            blocked = blocked or not feasible
+        if self._flat_key(eng.target.idx) != key:
+            return 'moved'
+        if not blocked:
+            return 0
+        n = int(self.shape[long_dim])
+        c = int(center[long_dim])
+        probe = center.copy()
+        sides = []
+        for d in (1, -1):
+            # feasible one step past survey_blocked_steps (or at the box's end): no
+            # boundary within reach on this side (feasibility is taken as monotone along
+            # L, as the walk takes it); else bisect to the last feasible design
+            good, bad = c, min(max(c + d * (self.cfg.survey_blocked_steps + 1), 0), n - 1)
+            if bad == c:
+                continue
+            probe[long_dim] = bad
+            ok, feasible = self._feasible_at(probe)
+            if not ok:
+                return None
+            if feasible:
+                continue
+            while abs(bad - good) > 1:
+                probe[long_dim] = (good + bad) // 2
+                ok, feasible = self._feasible_at(probe)
+                if not ok:
+                    return None
+                if feasible:
+                    good = int(probe[long_dim])
+                else:
+                    bad = int(probe[long_dim])
+            sides.append((abs(good - c), -d, good))
+        if not sides:
+            return 0
+        _, d, q = min(sides)
+        start = center.copy()
+        start[long_dim] = q
+        return -d, start
 
     def _cross_lines(self, center, long_dim):
         """Find the boundary along L on each blocked side of a target inside L.
@@ -389,8 +475,10 @@ class LocalPhases:
         ok, _ = self._boundary(q, i, -side[1])      # pulls back towards side[1]
         return ok
 
-    def _survey_slices(self, plane, slice_dims):
-        """One boundary probe per unwalked slice at the target's S; best first (None: budget).
+    def _survey_slices(self, plane, slice_dims, center=None):
+        """One boundary probe per unwalked slice at center's S; best first (None: budget).
+
+        center: the design the probes start from (default the target).
 
         Finds the slice basins a hill-climb over neighbour slices cannot reach (two basins of
         (bore, displacement) on the gear-motor preset); 7-11 evaluations per slice were
@@ -398,7 +486,7 @@ class LocalPhases:
         """
         eng = self.engine
         long_dim, short_dim, d = plane
-        center = np.array(eng.target.idx, dtype=np.int64)
+        center = np.array(eng.target.idx if center is None else center, dtype=np.int64)
         stride = max(1, int(self.cfg.slice_survey_stride))
         grids = np.meshgrid(*[np.unique(np.r_[np.arange(0, self.shape[j], stride),
                                               self.shape[j] - 1]) for j in slice_dims],

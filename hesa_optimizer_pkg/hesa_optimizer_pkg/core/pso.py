@@ -88,6 +88,10 @@ class SwarmConfig:
     local_search: bool = False
     #: trace the constraint boundary through the best design before each restart
     boundary_trace: bool = False
+    #: with slice_walk: when the target's long dimension is blocked (the walk will walk
+    #: the plane), the trace leaves the plane's own boundary to the walk and steps only
+    #: the slice dimensions (the walk finds every in-plane boundary design the trace would)
+    trace_leaves_plane: bool = False
     #: boundary-trace steps without improvement before a trace direction is given up
     trace_patience: int = 4
     #: descent neighbourhood: 'moore' (all 3^4 - 1 neighbours every step) or 'coordinate'
@@ -120,6 +124,13 @@ class SwarmConfig:
     #: that ends inside the plane gives the survey up for the run, leaving its budget to
     #: the restarts
     slice_interior_edge: bool = False
+    #: with slice_interior_edge: a target inside the plane that has an infeasible axis
+    #: neighbour and whose line along L ends in infeasible designs at most this many steps
+    #: away keeps the survey (0: never).  Such a target is a boundary design in all but
+    #: name: on the gear-motor twins a slice's optimum sits a few n_g steps inside its
+    #: boundary.  The survey and its walks run from the boundary design of the nearer
+    #: side; any other target inside the plane gives the survey up as before
+    survey_blocked_steps: int = 0
     #: the survey starts each slice's probe from the nearest probed slice's answer
     survey_warm_start: bool = False
     #: the survey stops after this many slices in a row (nearest first) whose probe found
@@ -193,6 +204,8 @@ class SwarmConfig:
             raise RequestError("init must be 'uniform', 'lhs', 'alternate' or 'spread'")
         if self.spread_draws < 1:
             raise RequestError('spread_draws must be positive')
+        if self.survey_blocked_steps < 0:
+            raise RequestError('survey_blocked_steps must be zero (off) or positive')
         if self.survey_miss_limit < 0:
             raise RequestError('survey_miss_limit must be zero (no limit) or positive')
         if self.model_points < 1 or self.model_tries < 1 or self.model_margin < 0:
@@ -284,8 +297,12 @@ VARIANTS['recommended-v10'] = replace(VARIANTS['recommended-v9'], swarm_max_iter
 #: it first (thirteenth round), kept for comparison.
 VARIANTS['recommended-v11'] = replace(VARIANTS['recommended-v10'], rewalk_trace=False)
 #: recommended-v11 whose every boundary walk of a slice ends with a line climb from the
-#: slice's best design (fourteenth round, chosen on the tuning half; docs/optimizer.md).
-VARIANTS['recommended'] = replace(VARIANTS['recommended-v11'], walk_line_climb=True)
+#: slice's best design (fourteenth round), kept for comparison.
+VARIANTS['recommended-v12'] = replace(VARIANTS['recommended-v11'], walk_line_climb=True)
+#: recommended-v12 whose target inside the plane, next to an infeasible design and at most
+#: three long-dimension steps from its line's boundary, keeps the slice survey, run from
+#: that boundary (fifteenth round, chosen on the tuning half; docs/optimizer.md).
+VARIANTS['recommended'] = replace(VARIANTS['recommended-v12'], survey_blocked_steps=3)
 
 
 def swarm_config_digest(variant: str = 'improved', overrides: Optional[Mapping] = None) -> str:
