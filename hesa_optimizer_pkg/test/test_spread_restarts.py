@@ -106,8 +106,15 @@ def test_an_interior_target_is_surveyed_only_at_an_edge_of_the_plane(k_t, survey
         assert oracle.n_evaluations > n_slices
         assert tuple(eng.best.idx[:2]) == (2, 3)            # the best slice was found
     else:
-        assert oracle.n_evaluations <= 3     # the start and its two gear neighbours
+        # the start and its axis neighbours: recommended (survey_blocked_steps) looks for an
+        # infeasible one, which the descent after the walk evaluates anyway; none here
+        assert oracle.n_evaluations <= 1 + 2 * len(SHAPE)
         assert not eng.local.surveyed        # a walk alone does not give the survey up
+        oracle0 = orc.CountingOracle(table)  # without that check: the two gear neighbours
+        eng0 = _engine(oracle0, cross_lines=False, survey_blocked_steps=0)
+        eng0.best.offer(obj[0], viol[0], eng0.coords.position_of(start), start)
+        assert eng0.local.walk()
+        assert oracle0.n_evaluations <= 3 and not eng0.local.surveyed
     # without the edge rule the inside target is surveyed too (the third round's rule)
     oracle2 = orc.CountingOracle(table)
     eng2 = _engine(oracle2, slice_interior_edge=False, cross_lines=False)
