@@ -378,6 +378,15 @@ def _inside_peak_table(space):
                            np.ones(objective.size, bool)), edge
 
 
+def _inside_peak_optimum(table, edge):
+    """Return the inside-peak landscape's optimum (slice (2, 3), largest k_t, 2 L steps in)."""
+    k = SHAPE[3] - 1
+    optimum = (2, 3, int(edge[2, 3, 0, k]) - 2, k)
+    assert int(np.argmax(np.where(table.violation <= 0, table.objective, -np.inf))) == int(
+        table.space.flat(np.array([optimum]))[0])
+    return optimum
+
+
 @pytest.mark.parametrize('climb', [False, True])
 def test_the_survey_line_climb_reaches_an_optimum_inside_the_boundary(climb):
     table, edge = _inside_peak_table(_space())
@@ -407,10 +416,7 @@ def test_the_walk_line_climb_reaches_a_slice_optimum_inside_its_boundary(climb):
     assert eng.local.walk()
     # the walk's best boundary design is (2, 3) at the largest k_t; the slice's optimum
     # sits two L steps inside it, the landscape's optimum
-    k = SHAPE[3] - 1
-    optimum = (2, 3, int(edge[2, 3, 0, k]) - 2, k)
-    assert int(np.argmax(np.where(table.violation <= 0, table.objective, -np.inf))) == int(
-        table.space.flat(np.array([optimum]))[0])
+    optimum = _inside_peak_optimum(table, edge)
     assert (tuple(int(v) for v in eng.best.idx) == optimum) is climb
 
 
@@ -427,10 +433,7 @@ def test_a_blocked_target_near_its_boundary_keeps_the_survey(steps):
                   survey_blocked_steps=steps)
     _offer_start(eng, oracle, start)
     assert eng.local.walk()
-    k = SHAPE[3] - 1
-    optimum = (2, 3, int(edge[2, 3, 0, k]) - 2, k)
-    assert int(np.argmax(np.where(table.violation <= 0, table.objective, -np.inf))) == int(
-        table.space.flat(np.array([optimum]))[0])
+    optimum = _inside_peak_optimum(table, edge)
     # the boundary (g 34) is two steps away: with survey_blocked_steps >= 2 the survey
     # runs from it, finds basin (2, 3), and its walk's line climb the optimum; otherwise
     # the survey is left for a polish that ends here to give up (slice_interior_edge)

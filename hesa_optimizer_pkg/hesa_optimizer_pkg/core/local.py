@@ -19,7 +19,7 @@ import numpy as np
 from .compare import better
 from .results import StopReason
 
-__all__ = ['boundary_search', 'LocalPhases']
+__all__ = ['boundary_search', 'bisect_boundary', 'LocalPhases']
 
 
 def boundary_search(t0: int, d: int, n: int, feas: Callable[[int], Tuple[bool, bool]]):
@@ -69,7 +69,15 @@ def boundary_search(t0: int, d: int, n: int, feas: Callable[[int], Tuple[bool, b
             if t in (0, n - 1):
                 return True, None
             step *= 2
-    while abs(bad - good) > 1:                # bisect between good and bad
+    return bisect_boundary(good, bad, feas)
+
+
+def bisect_boundary(good: int, bad: int, feas: Callable[[int], Tuple[bool, bool]]):
+    """Last feasible index between feasible good and infeasible bad (bisection).
+
+    Returns (ok, index); ok False when an evaluation was refused (index: the last known).
+    """
+    while abs(bad - good) > 1:
         mid = (good + bad) // 2
         ok, f = feas(mid)
         if not ok:
@@ -391,29 +399,27 @@ class LocalPhases:
         n = int(self.shape[long_dim])
         c = int(center[long_dim])
         probe = center.copy()
+
+        def feas(t):
+            probe[long_dim] = t
+            return self._feasible_at(probe)
+
         sides = []
         for d in (1, -1):
             # feasible one step past survey_blocked_steps (or at the box's end): no
             # boundary within reach on this side (feasibility is taken as monotone along
             # L, as the walk takes it); else bisect to the last feasible design
-            good, bad = c, min(max(c + d * (self.cfg.survey_blocked_steps + 1), 0), n - 1)
+            bad = min(max(c + d * (self.cfg.survey_blocked_steps + 1), 0), n - 1)
             if bad == c:
                 continue
-            probe[long_dim] = bad
-            ok, feasible = self._feasible_at(probe)
+            ok, feasible = feas(bad)
             if not ok:
                 return None
             if feasible:
                 continue
-            while abs(bad - good) > 1:
-                probe[long_dim] = (good + bad) // 2
-                ok, feasible = self._feasible_at(probe)
-                if not ok:
-                    return None
-                if feasible:
-                    good = int(probe[long_dim])
-                else:
-                    bad = int(probe[long_dim])
+            ok, good = bisect_boundary(c, bad, feas)
+            if not ok:
+                return None
             sides.append((abs(good - c), -d, good))
         if not sides:
             return 0
