@@ -78,6 +78,7 @@ HI_PSO_METHODS = {
     'recommended-v10': ('recommended-v10', {}),
     'recommended-v11': ('recommended-v11', {}),
     'recommended-v12': ('recommended-v12', {}),
+    'recommended-v13': ('recommended-v13', {}),
     # ablations of the improved variant
     'abl-no-trace': ('improved', {'boundary_trace': False}),
     'abl-no-trace-no-ls': ('improved', {'boundary_trace': False, 'local_search': False}),
@@ -161,8 +162,6 @@ HI_PSO_METHODS = {
     # fourteenth round: every boundary walk of a slice ends with a line climb from its
     # best design; it became `recommended`
     'try-walk-line-climb': ('recommended-v11', {'walk_line_climb': True}),
-    # fifteenth round: a target inside the plane next to an infeasible design keeps the
-    # survey, run from the boundary of its line
     # fifteenth round (docs/optimizer.md): a blocked target inside the plane keeps the
     # survey when its line's boundary is at most 3 (81: any number of) n_g steps away;
     # try-survey-blocked-3 became `recommended`.  The trace that leaves the plane's
@@ -172,6 +171,13 @@ HI_PSO_METHODS = {
     'try-trace-leaves-plane': ('recommended-v12', {'trace_leaves_plane': True}),
     'try-survey-3-trace-leaves-plane': ('recommended-v12', {'survey_blocked_steps': 3,
                                                             'trace_leaves_plane': True}),
+    # sixteenth round (docs/optimizer.md): an interior peak may sit on a face of the box
+    'try-peak-edge': ('recommended-v13', {'peak_at_box_edge': True}),
+    'try-peak-edge-s256': ('recommended-v13', {'peak_at_box_edge': True, 'peak_sample': 256}),
+    'try-peak-edge-c32': ('recommended-v13', {'peak_at_box_edge': True, 'peak_climbs': 32}),
+    'try-peak-edge-s64': ('recommended-v13', {'peak_at_box_edge': True, 'peak_sample': 64}),
+    'try-peak-edge-no-survey': ('recommended-v13', {'peak_at_box_edge': True,
+                                                    'peak_skips_survey': True}),
 }
 MAIN_METHODS = ('recommended', 'hi-pso-improved', 'hi-pso-study', 'pso', 'scipy-de',
                 'pymoo-pso', 'optuna-tpe', 'random')

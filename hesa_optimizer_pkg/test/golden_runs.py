@@ -79,11 +79,15 @@ CASES = (
     # recorded when the survey from a blocked target near its line's boundary became part
     # of `recommended` (2026-12-21, fifteenth round); with it, the trace that leaves the
     # plane to the walk (an option, not adopted)
-    ('survey-near-budget', 'hi-pso', 'recommended', 400, {}),
-    ('survey-near-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
-    ('trace-leaves-budget', 'hi-pso', 'recommended', 400, {'trace_leaves_plane': True}),
-    ('trace-leaves-small', 'hi-pso', 'recommended', 250,
+    ('survey-near-budget', 'hi-pso', 'recommended-v13', 400, {}),
+    ('survey-near-small', 'hi-pso', 'recommended-v13', 250, {'n_particles': 6}),
+    ('trace-leaves-budget', 'hi-pso', 'recommended-v13', 400, {'trace_leaves_plane': True}),
+    ('trace-leaves-small', 'hi-pso', 'recommended-v13', 250,
      {'trace_leaves_plane': True, 'n_particles': 6}),
+    # recorded when the interior-peak check's peak on a face of the box, and no survey
+    # after a peak, became part of `recommended` (2026-12-21, sixteenth round)
+    ('peak-edge-budget', 'hi-pso', 'recommended', 400, {}),
+    ('peak-edge-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
 )
 SEEDS = (0, 1, 7)
 

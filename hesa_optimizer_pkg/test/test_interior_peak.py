@@ -6,7 +6,8 @@ neighbour inside the box, evaluated, feasible and worse) shows that the landscap
 optima away from it.  With the ``peak_*`` settings (part of ``recommended`` since that
 round, as in ``recommended-v9``; ``recommended-v8`` is the same without them) the run
 then evaluates a space-filling sample once and climbs basin seeds before every later
-polish.
+polish.  Since the sixteenth round ``recommended`` also counts a peak on a face of the
+box (``peak_at_box_edge``) and runs no slice survey after a peak (``peak_skips_survey``).
 """
 
 from hesa_optimizer_pkg.core import landscapes as LS
@@ -70,15 +71,44 @@ def test_an_interior_peak_needs_every_neighbour_evaluated_feasible_and_worse():
     assert not engine.local.interior_peak(np.array(slope))
     # the narrow bump's top (2, 3, 34, 8) is better than its neighbours, but its bore and
     # displacement are the box's last candidates: a peak on the box edge is not interior
+    # (unless peak_at_box_edge, below)
     top = [2, 3, 34, 8]
     _evaluate(engine, [top] + [q for q in _neighbours(top)
                                if all(0 <= v < n for v, n in zip(q, SHAPE))])
-    assert not engine.local.interior_peak(np.array(top))
+    edge_off = _engine(oracle, peak_at_box_edge=False)
+    assert not edge_off.local.interior_peak(np.array(top))
     # an infeasible neighbour makes the centre a boundary point
     bounded = _peaked(space, violation_at=_neighbours(CENTRE)[:1])
     engine = _engine(bounded)
     _evaluate(engine, [CENTRE] + _neighbours(CENTRE))
     assert not engine.local.interior_peak(centre)
+
+
+def _inside(q):
+    return all(0 <= v < n for v, n in zip(q, SHAPE))
+
+
+def test_a_peak_on_the_box_edge_counts_with_peak_at_box_edge():
+    """The narrow bump's top (2, 3, 34, 8): bore and displacement at their last candidates."""
+    space = _space()
+    top = [2, 3, 34, 8]
+    inside = [q for q in _neighbours(top) if _inside(q)]
+    assert len(inside) == 6
+    engine = _engine(_peaked(space), peak_at_box_edge=True)
+    _evaluate(engine, [top] + inside[:-1])
+    assert not engine.local.interior_peak(np.array(top)), 'one neighbour not evaluated yet'
+    _evaluate(engine, inside[-1:])
+    assert engine.local.interior_peak(np.array(top))
+    assert not _engine(engine.counting, peak_at_box_edge=False).local.interior_peak(
+        np.array(top)), 'off by default'
+    # a slope on the box edge (a better neighbour inside the box) is not a peak
+    slope = [2, 3, 33, 8]
+    _evaluate(engine, [slope] + [q for q in _neighbours(slope) if _inside(q)])
+    assert not engine.local.interior_peak(np.array(slope))
+    # an infeasible neighbour inside the box makes it a boundary point, as for any peak
+    engine = _engine(_peaked(space, violation_at=inside[:1]), peak_at_box_edge=True)
+    _evaluate(engine, [top] + inside)
+    assert not engine.local.interior_peak(np.array(top))
 
 
 def _phases(result):
@@ -148,3 +178,70 @@ def test_the_peak_settings_find_bumps_the_polish_left_unclimbed():
         for on in hits:
             hits[on] += hits_at_budget(table, 'recommended-v9' if on else 'recommended-v8')
     assert hits[True] >= hits[False] + 10, hits
+
+
+def test_a_climb_that_ends_on_the_box_edge_starts_the_sample_before_the_polish():
+    """Sample before the first trace when a probe climb ends on a face of the box.
+
+    ``syn-multimodal-t3`` s46, run seed 2: the probe climbs end on a bump's top at the
+    bore's last candidate; only the box-edge rule counts it and samples before the trace.
+    """
+    table = LS.synthetic_table('multimodal', [46])
+    phases = {}
+    for variant in ('recommended', 'recommended-v13'):
+        engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), variant, seed=2)
+        phases[variant] = _phases(engine.solve())
+        if variant == 'recommended':
+            peak = table.space.unflat([engine.peak])[0]
+            assert peak[0] == table.space.shape[0] - 1          # the bore's last candidate
+            assert engine.local.interior_peak(peak)
+    edge, interior = phases['recommended'], phases['recommended-v13']
+    assert edge.index('sample') < edge.index('trace'), edge
+    assert interior.index('trace') < interior.index('sample'), interior
+
+
+def test_a_peak_on_the_box_edge_finds_the_bump_the_polish_left_unclimbed():
+    """``recommended`` against ``recommended-v13`` (interior peaks only), a tuning instance.
+
+    ``syn-multimodal-t3`` s46: its optimum is an interior peak on a narrow bump, and many
+    runs' first climbs end on another bump's top at the bore's last candidate, which only
+    the box-edge rule counts.  Run seeds 0-29, measured 26 of 30 against 15 (sixteenth
+    round); the test asks for 6 more.
+    """
+    table = LS.synthetic_table('multimodal', [46])
+    edge = hits_at_budget(table, 'recommended', seeds=range(30))
+    interior = hits_at_budget(table, 'recommended-v13', seeds=range(30))
+    assert edge >= interior + 6, (edge, interior)
+
+
+def _surveys(engine):
+    """Count the slice surveys the engine's run makes (the real method, wrapped)."""
+    calls = []
+    survey = engine.local._survey_slices
+
+    def counted(*args, **kwargs):
+        calls.append(engine.n_unique())
+        return survey(*args, **kwargs)
+    engine.local._survey_slices = counted
+    return calls
+
+
+def test_no_slice_survey_runs_once_a_peak_is_seen_with_peak_skips_survey():
+    """Run no slice survey after a peak (``peak_skips_survey``).
+
+    ``syn-multimodal-t3`` s46, run seed 1: a probe climb ends at the optimum's peak
+    before the first polish; the survey (part of that polish without the option) is not
+    run, and the run still ends at the optimum.
+    """
+    table = LS.synthetic_table('multimodal', [46])
+    k_opt, _ = table.optimum(0)
+    seen = {}
+    for skip in (True, False):
+        engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), seed=1,
+                         peak_skips_survey=skip)
+        calls = _surveys(engine)
+        engine.solve()
+        assert engine.peak is not None
+        assert engine.counting.best_key == k_opt
+        seen[skip] = calls
+    assert seen[True] == [] and len(seen[False]) == 1, seen

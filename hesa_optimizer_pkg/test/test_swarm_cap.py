@@ -72,11 +72,19 @@ def test_v12_is_v11_whose_slice_walks_end_with_a_line_climb():
     assert not P.VARIANTS['recommended-v11'].walk_line_climb
 
 
-def test_recommended_is_v12_that_surveys_from_a_blocked_target_near_its_boundary():
-    assert P.VARIANTS['recommended'] == P.resolve_config('recommended-v12',
-                                                         survey_blocked_steps=3)
+def test_v13_is_v12_that_surveys_from_a_blocked_target_near_its_boundary():
+    assert P.VARIANTS['recommended-v13'] == P.resolve_config('recommended-v12',
+                                                             survey_blocked_steps=3)
     assert P.VARIANTS['recommended-v12'].survey_blocked_steps == 0
     assert not P.VARIANTS['recommended'].trace_leaves_plane      # an option, not adopted
+
+
+def test_recommended_is_v13_with_box_edge_peaks_and_no_survey_after_a_peak():
+    assert P.VARIANTS['recommended'] == P.resolve_config('recommended-v13',
+                                                         peak_at_box_edge=True,
+                                                         peak_skips_survey=True)
+    v13 = P.VARIANTS['recommended-v13']
+    assert not v13.peak_at_box_edge and not v13.peak_skips_survey
 
 
 def test_bad_swarm_cap_is_refused():

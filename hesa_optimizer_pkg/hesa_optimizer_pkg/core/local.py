@@ -332,8 +332,7 @@ class LocalPhases:
             side = 0
             if self.cfg.slice_interior_edge and center[short_dim] not in (
                     0, self.shape[short_dim] - 1):
-                if (self.cfg.survey_blocked_steps and self.cfg.slice_survey
-                        and not self.surveyed):
+                if self.cfg.survey_blocked_steps and self._survey_open():
                     side = self._blocked_side(center, long_dim)
                     if side is None:
                         return False
@@ -350,7 +349,7 @@ class LocalPhases:
             else:
                 d = 0                # interior along L: each line's best by a line climb
         plane = (long_dim, short_dim, d)
-        if self.cfg.slice_survey and not self.surveyed:
+        if self._survey_open():
             self.surveyed = True
             found = self._survey_slices(plane, slice_dims, origin)
             if found is None:
@@ -370,6 +369,15 @@ class LocalPhases:
         # an interior target keeps the survey's best lines only (offered: the descent goes on
         # from them); walking interior slices line by line costs more than it finds
         return self._climb_slices(plane, slice_dims) if d else True
+
+    def _survey_open(self) -> bool:
+        """Whether the next walk surveys the slices.
+
+        Once per run, and never after a peak with ``peak_skips_survey`` (the slices'
+        boundaries are not that landscape's structure).
+        """
+        return bool(self.cfg.slice_survey and not self.surveyed
+                    and not (self.cfg.peak_skips_survey and self.engine.peak is not None))
 
     def _blocked_side(self, center, long_dim):
         """Where a target inside the plane is surveyed from (``survey_blocked_steps``).
@@ -743,11 +751,16 @@ class LocalPhases:
         """Whether idx is an interior peak by the evaluations held (none made or counted).
 
         Feasible, every axis neighbour inside the box, evaluated, feasible and strictly
-        worse.  A climb's last pass evaluates every axis neighbour of where it ends.
+        worse.  A climb's last pass evaluates every axis neighbour of where it ends.  With
+        ``peak_at_box_edge`` a peak may sit on a face of the box: its neighbours inside the
+        box must pass, those outside do not count (a local optimum off the constraint
+        boundary all the same).
         """
         near, inside = self._axis_neighbours(idx)
         if not inside.all():
-            return False
+            if not self.cfg.peak_at_box_edge:
+                return False
+            near = near[inside]
         obj, viol, evaluated = self.engine.counting.lookup(
             np.concatenate([np.asarray(idx, dtype=np.int64)[None, :], near]))
         if not evaluated.all() or (viol > 0).any():

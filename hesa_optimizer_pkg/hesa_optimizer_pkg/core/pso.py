@@ -181,10 +181,16 @@ class SwarmConfig:
     #: away from the constraint boundary, which the boundary polish assumes it has not.
     #: Climb this many basin seeds before the first polish of a run, to look for one
     peak_probe_climbs: int = 0
+    #: an interior peak may sit on a face of the box (its axis neighbours inside the box
+    #: evaluated, feasible and worse; those off the box not counted)
+    peak_at_box_edge: bool = False
     #: once a basin climb has ended at an interior peak: evaluate this many scrambled-Sobol
     #: designs (once per run) and climb peak_climbs basin seeds before every later polish
     peak_sample: int = 0
     peak_climbs: int = 0
+    #: once a basin climb has ended at an interior peak, the slice survey is not run (a
+    #: multimodal landscape: its slices' boundaries do not line up)
+    peak_skips_survey: bool = False
     #: before a target's polish, fit full quadratics of the objective and of the violation
     #: to the evaluations nearest to it (at least model_points each, unit value
     #: coordinates) and evaluate, best predicted first, up to model_tries unevaluated
@@ -301,8 +307,13 @@ VARIANTS['recommended-v11'] = replace(VARIANTS['recommended-v10'], rewalk_trace=
 VARIANTS['recommended-v12'] = replace(VARIANTS['recommended-v11'], walk_line_climb=True)
 #: recommended-v12 whose target inside the plane, next to an infeasible design and at most
 #: three long-dimension steps from its line's boundary, keeps the slice survey, run from
-#: that boundary (fifteenth round, chosen on the tuning half; docs/optimizer.md).
-VARIANTS['recommended'] = replace(VARIANTS['recommended-v12'], survey_blocked_steps=3)
+#: that boundary (fifteenth round), kept for comparison.
+VARIANTS['recommended-v13'] = replace(VARIANTS['recommended-v12'], survey_blocked_steps=3)
+#: recommended-v13 whose interior-peak check also counts a peak on a face of the box, and
+#: which runs no slice survey once a climb has ended at a peak (sixteenth round, chosen on
+#: the tuning half; docs/optimizer.md).
+VARIANTS['recommended'] = replace(VARIANTS['recommended-v13'], peak_at_box_edge=True,
+                                  peak_skips_survey=True)
 
 
 def swarm_config_digest(variant: str = 'improved', overrides: Optional[Mapping] = None) -> str:
