@@ -171,7 +171,8 @@ HI_PSO_METHODS = {
     'try-trace-leaves-plane': ('recommended-v12', {'trace_leaves_plane': True}),
     'try-survey-3-trace-leaves-plane': ('recommended-v12', {'survey_blocked_steps': 3,
                                                             'trace_leaves_plane': True}),
-    # sixteenth round (docs/optimizer.md): an interior peak may sit on a face of the box
+    # sixteenth round (docs/optimizer.md): an interior peak may sit on a face of the box;
+    # with no slice survey after a peak (try-peak-edge-no-survey) it became `recommended`
     'try-peak-edge': ('recommended-v13', {'peak_at_box_edge': True}),
     'try-peak-edge-s256': ('recommended-v13', {'peak_at_box_edge': True, 'peak_sample': 256}),
     'try-peak-edge-c32': ('recommended-v13', {'peak_at_box_edge': True, 'peak_climbs': 32}),
