@@ -73,8 +73,7 @@ def test_an_interior_peak_needs_every_neighbour_evaluated_feasible_and_worse():
     # displacement are the box's last candidates: a peak on the box edge is not interior
     # (unless peak_at_box_edge, below)
     top = [2, 3, 34, 8]
-    _evaluate(engine, [top] + [q for q in _neighbours(top)
-                               if all(0 <= v < n for v, n in zip(q, SHAPE))])
+    _evaluate(engine, [top] + [q for q in _neighbours(top) if _inside(q)])
     edge_off = _engine(oracle, peak_at_box_edge=False)
     assert not edge_off.local.interior_peak(np.array(top))
     # an infeasible neighbour makes the centre a boundary point

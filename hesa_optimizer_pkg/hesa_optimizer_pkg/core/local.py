@@ -97,6 +97,8 @@ class LocalPhases:
         self.cfg = engine.cfg
         self.space = engine.space
         self.shape = np.array(engine.space.shape)
+        # the walk's plane: the dimensions with the most candidates, long L then short S
+        self.plane_dims = tuple(int(j) for j in np.argsort(-self.shape, kind='stable')[:2])
         self.polished = set()         # designs whose neighbourhood / trace is done
         self.nonmonotone = 0          # traced lines where feasibility was not monotone
         self.surveyed = False         # the slice survey runs once per run
@@ -249,9 +251,8 @@ class LocalPhases:
                         blocked.append((i, d))
         plane = ()
         if self.cfg.trace_leaves_plane and self.walk_enabled and self.space.dim >= 3:
-            order = np.argsort(-self.shape, kind='stable')
-            if any(i == int(order[0]) for i, _ in blocked):
-                plane = (int(order[0]), int(order[1]))   # walked next, boundary and all
+            if any(i == self.plane_dims[0] for i, _ in blocked):
+                plane = self.plane_dims      # walked next, boundary and all
         for i, d in blocked:
             for move in self._moves(i):
                 if i in plane and all(j in plane for j, _ in move):
@@ -313,8 +314,7 @@ class LocalPhases:
         eng = self.engine
         if eng.target.idx is None or eng.target.viol > 0 or self.space.dim < 3:
             return True
-        order = np.argsort(-self.shape, kind='stable')
-        long_dim, short_dim = int(order[0]), int(order[1])
+        long_dim, short_dim = self.plane_dims
         slice_dims = [j for j in range(self.space.dim) if j not in (long_dim, short_dim)]
         center = np.array(eng.target.idx, dtype=np.int64)
         origin = None                # where the survey starts (None: the target)
