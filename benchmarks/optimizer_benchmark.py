@@ -79,6 +79,14 @@ HI_PSO_METHODS = {
     'recommended-v11': ('recommended-v11', {}),
     'recommended-v12': ('recommended-v12', {}),
     'recommended-v13': ('recommended-v13', {}),
+    'recommended-v14': ('recommended-v14', {}),
+    # seventeenth round (docs/optimizer.md): a boundary trace after a basin climb once a
+    # peak is known (recommended = v14 + patience 1 + rank 3)
+    'try-ctrace-1': ('recommended-v14', {'climb_trace_patience': 1}),
+    'try-ctrace-2': ('recommended-v14', {'climb_trace_patience': 2}),
+    'try-ctrace-1-r2': ('recommended-v14', {'climb_trace_patience': 1, 'climb_trace_rank': 2}),
+    'try-ctrace-1-r3': ('recommended-v14', {'climb_trace_patience': 1, 'climb_trace_rank': 3}),
+    'try-ctrace-2-r3': ('recommended-v14', {'climb_trace_patience': 2, 'climb_trace_rank': 3}),
     # ablations of the improved variant
     'abl-no-trace': ('improved', {'boundary_trace': False}),
     'abl-no-trace-no-ls': ('improved', {'boundary_trace': False, 'local_search': False}),

@@ -187,20 +187,20 @@ def test_a_climb_that_ends_on_the_box_edge_starts_the_sample_before_the_polish()
     """
     table = LS.synthetic_table('multimodal', [46])
     phases = {}
-    for variant in ('recommended', 'recommended-v13'):
+    for variant in ('recommended-v14', 'recommended-v13'):
         engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), variant, seed=2)
         phases[variant] = _phases(engine.solve())
-        if variant == 'recommended':
+        if variant == 'recommended-v14':
             peak = table.space.unflat([engine.peak])[0]
             assert peak[0] == table.space.shape[0] - 1          # the bore's last candidate
             assert engine.local.interior_peak(peak)
-    edge, interior = phases['recommended'], phases['recommended-v13']
+    edge, interior = phases['recommended-v14'], phases['recommended-v13']
     assert edge.index('sample') < edge.index('trace'), edge
     assert interior.index('trace') < interior.index('sample'), interior
 
 
 def test_a_peak_on_the_box_edge_finds_the_bump_the_polish_left_unclimbed():
-    """``recommended`` against ``recommended-v13`` (interior peaks only), a tuning instance.
+    """``recommended-v14`` against ``recommended-v13`` (interior peaks only), a tuning instance.
 
     ``syn-multimodal-t3`` s46: its optimum is an interior peak on a narrow bump, and many
     runs' first climbs end on another bump's top at the bore's last candidate, which only
@@ -208,7 +208,7 @@ def test_a_peak_on_the_box_edge_finds_the_bump_the_polish_left_unclimbed():
     round); the test asks for 6 more.
     """
     table = LS.synthetic_table('multimodal', [46])
-    edge = hits_at_budget(table, 'recommended', seeds=range(30))
+    edge = hits_at_budget(table, 'recommended-v14', seeds=range(30))
     interior = hits_at_budget(table, 'recommended-v13', seeds=range(30))
     assert edge >= interior + 6, (edge, interior)
 

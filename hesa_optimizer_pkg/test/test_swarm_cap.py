@@ -79,12 +79,20 @@ def test_v13_is_v12_that_surveys_from_a_blocked_target_near_its_boundary():
     assert not P.VARIANTS['recommended'].trace_leaves_plane      # an option, not adopted
 
 
-def test_recommended_is_v13_with_box_edge_peaks_and_no_survey_after_a_peak():
-    assert P.VARIANTS['recommended'] == P.resolve_config('recommended-v13',
-                                                         peak_at_box_edge=True,
-                                                         peak_skips_survey=True)
+def test_v14_is_v13_with_box_edge_peaks_and_no_survey_after_a_peak():
+    assert P.VARIANTS['recommended-v14'] == P.resolve_config('recommended-v13',
+                                                             peak_at_box_edge=True,
+                                                             peak_skips_survey=True)
     v13 = P.VARIANTS['recommended-v13']
     assert not v13.peak_at_box_edge and not v13.peak_skips_survey
+
+
+def test_recommended_is_v14_that_traces_the_best_climb_ends_after_a_peak():
+    assert P.VARIANTS['recommended'] == P.resolve_config('recommended-v14',
+                                                         climb_trace_patience=1,
+                                                         climb_trace_rank=3)
+    v14 = P.VARIANTS['recommended-v14']
+    assert v14.climb_trace_patience == 0 and v14.climb_trace_rank == 0
 
 
 def test_bad_swarm_cap_is_refused():

@@ -12,7 +12,7 @@ iteration, so the budget and the history see them like swarm iterations.
 
 from __future__ import annotations
 
-from typing import Callable, Tuple
+from typing import Callable, Optional, Tuple
 
 import numpy as np
 
@@ -220,7 +220,7 @@ class LocalPhases:
         if infeasible_at and any(f and t > infeasible_at[0] for t, f in seen):
             self.nonmonotone += 1
 
-    def trace(self) -> bool:
+    def trace(self, patience: Optional[int] = None, in_plane: bool = False) -> bool:
         """Walk the feasibility boundary through the target; False when out of budget.
 
         For every dimension i whose next candidate (direction d) is infeasible, and
@@ -250,7 +250,8 @@ class LocalPhases:
                     if not f:
                         blocked.append((i, d))
         plane = ()
-        if self.cfg.trace_leaves_plane and self.walk_enabled and self.space.dim >= 3:
+        if (not in_plane and self.cfg.trace_leaves_plane and self.walk_enabled
+                and self.space.dim >= 3):
             if any(i == self.plane_dims[0] for i, _ in blocked):
                 plane = self.plane_dims      # walked next, boundary and all
         for i, d in blocked:
@@ -259,7 +260,7 @@ class LocalPhases:
                     continue
                 pos = center.copy()
                 fails = 0
-                while fails < self.cfg.trace_patience:
+                while fails < (self.cfg.trace_patience if patience is None else patience):
                     for j, s in move:
                         pos[j] += s
                     if not all(0 <= pos[j] < self.shape[j] for j, _ in move):

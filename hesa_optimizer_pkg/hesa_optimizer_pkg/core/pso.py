@@ -191,6 +191,13 @@ class SwarmConfig:
     #: once a basin climb has ended at an interior peak, the slice survey is not run (a
     #: multimodal landscape: its slices' boundaries do not line up)
     peak_skips_survey: bool = False
+    #: once a basin climb has ended at an interior peak, a later basin climb that ends on
+    #: the constraint boundary traces it (:meth:`.local.LocalPhases.trace`, this patience)
+    #: and climbs again: line climbs stall on a bump's constrained staircase (0: off)
+    climb_trace_patience: int = 0
+    #: with climb_trace_patience: trace only a climb end among the best this many ends of
+    #: the run's basin climbs so far (a low bump's boundary is not worth the trace; 0: all)
+    climb_trace_rank: int = 0
     #: before a target's polish, fit full quadratics of the objective and of the violation
     #: to the evaluations nearest to it (at least model_points each, unit value
     #: coordinates) and evaluate, best predicted first, up to model_tries unevaluated
@@ -218,9 +225,11 @@ class SwarmConfig:
             raise RequestError('model_points and model_tries must be positive, '
                                'model_margin zero or positive')
         if min(self.initial_sample, self.climbs_before_polish, self.peak_probe_climbs,
-               self.peak_sample, self.peak_climbs) < 0:
+               self.peak_sample, self.peak_climbs, self.climb_trace_patience,
+               self.climb_trace_rank) < 0:
             raise RequestError('initial_sample, climbs_before_polish, peak_probe_climbs, '
-                               'peak_sample and peak_climbs must be zero or positive')
+                               'peak_sample, peak_climbs, climb_trace_patience and '
+                               'climb_trace_rank must be zero or positive')
         if self.basin_climbs < 0:
             raise RequestError('basin_climbs must be zero or positive')
         if self.swarm_max_iterations is not None and self.swarm_max_iterations < 1:
@@ -310,10 +319,15 @@ VARIANTS['recommended-v12'] = replace(VARIANTS['recommended-v11'], walk_line_cli
 #: that boundary (fifteenth round), kept for comparison.
 VARIANTS['recommended-v13'] = replace(VARIANTS['recommended-v12'], survey_blocked_steps=3)
 #: recommended-v13 whose interior-peak check also counts a peak on a face of the box, and
-#: which runs no slice survey once a climb has ended at a peak (sixteenth round, chosen on
-#: the tuning half; docs/optimizer.md).
-VARIANTS['recommended'] = replace(VARIANTS['recommended-v13'], peak_at_box_edge=True,
-                                  peak_skips_survey=True)
+#: which runs no slice survey once a climb has ended at a peak (sixteenth round), kept for
+#: comparison.
+VARIANTS['recommended-v14'] = replace(VARIANTS['recommended-v13'], peak_at_box_edge=True,
+                                      peak_skips_survey=True)
+#: recommended-v14 whose basin climbs, once a climb has ended at a peak, trace the
+#: constraint boundary from an end among the three best climb ends so far (seventeenth
+#: round, chosen on the tuning half; docs/optimizer.md).
+VARIANTS['recommended'] = replace(VARIANTS['recommended-v14'], climb_trace_patience=1,
+                                  climb_trace_rank=3)
 
 
 def swarm_config_digest(variant: str = 'improved', overrides: Optional[Mapping] = None) -> str:
@@ -378,6 +392,7 @@ class Engine:
         self.stop_reason = None
         self.local = LocalPhases(self)
         self.climbed = set()          # flat keys of basin seeds climbed and where they ended
+        self.climb_ends = []          # (indices, objective) of each basin climb's end
         self.peak = None              # flat key of the first interior peak a climb ended at
         self.peak_sampled = False
 
@@ -566,15 +581,38 @@ class Engine:
             self.climbed.add(int(flat[k]))
             self.focus = ops.Best(self.space.dim)
             self.focus.offer(obj[k], viol[k], self.coords.position_of(indices[k]), indices[k])
+            traced = self.peak is not None and self.cfg.climb_trace_patience > 0
             ok = self.local.climb()
+            while ok and traced and self._ranks_for_trace():
+                end = int(self.space.flat(self.focus.idx[None, :])[0])
+                seen = set(self.counting.evaluated_designs()[0].tolist())
+                ok = self.local.trace(self.cfg.climb_trace_patience, in_plane=True)
+                # the trace's designs line the boundary of a basin climbed: not seeds
+                self.climbed.update(set(self.counting.evaluated_designs()[0].tolist()) - seen)
+                if not ok:
+                    self.stop_reason = self.stop_reason or StopReason.BUDGET_EXHAUSTED
+                elif int(self.space.flat(self.focus.idx[None, :])[0]) == end:
+                    break
+                else:
+                    ok = self.local.climb()
             end = int(self.space.flat(self.focus.idx[None, :])[0])
             self.climbed.add(end)
+            if ok and self.focus.viol <= 0:
+                self.climb_ends.append((np.array(self.focus.idx, dtype=np.int64),
+                                        float(self.focus.obj)))
             if ok and self.peak is None and self.local.interior_peak(self.focus.idx):
                 self.peak = end
             self.focus = None
             if not ok:
                 return False
         return True
+
+    def _ranks_for_trace(self) -> bool:
+        """Whether the focus (a climb's end) ranks among the climb_trace_rank best ends."""
+        r = self.cfg.climb_trace_rank
+        if not r or self.focus.viol > 0:
+            return not r
+        return sum(o > self.focus.obj for _, o in self.climb_ends) < r
 
     def _sample(self, n: Optional[int] = None) -> bool:
         """Evaluate n (default initial_sample) Sobol designs; False when the run stops."""
