@@ -81,12 +81,15 @@ HI_PSO_METHODS = {
     'recommended-v13': ('recommended-v13', {}),
     'recommended-v14': ('recommended-v14', {}),
     # seventeenth round (docs/optimizer.md): a boundary trace after a basin climb once a
-    # peak is known (recommended = v14 + patience 1 + rank 3)
+    # peak is known (recommended-v15 = v14 + patience 1 + rank 3); the target's slice
+    # walked before the survey (recommended = v15 + try-walk-first)
     'try-ctrace-1': ('recommended-v14', {'climb_trace_patience': 1}),
     'try-ctrace-2': ('recommended-v14', {'climb_trace_patience': 2}),
     'try-ctrace-1-r2': ('recommended-v14', {'climb_trace_patience': 1, 'climb_trace_rank': 2}),
     'try-ctrace-1-r3': ('recommended-v14', {'climb_trace_patience': 1, 'climb_trace_rank': 3}),
     'try-ctrace-2-r3': ('recommended-v14', {'climb_trace_patience': 2, 'climb_trace_rank': 3}),
+    'recommended-v15': ('recommended-v15', {}),
+    'try-walk-first': ('recommended-v15', {'survey_walks_target': True}),
     # ablations of the improved variant
     'abl-no-trace': ('improved', {'boundary_trace': False}),
     'abl-no-trace-no-ls': ('improved', {'boundary_trace': False, 'local_search': False}),

@@ -86,8 +86,12 @@ CASES = (
      {'trace_leaves_plane': True, 'n_particles': 6}),
     # recorded when the interior-peak check's peak on a face of the box, and no survey
     # after a peak, became part of `recommended` (2026-12-21, sixteenth round)
-    ('peak-edge-budget', 'hi-pso', 'recommended', 400, {}),
-    ('peak-edge-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
+    ('peak-edge-budget', 'hi-pso', 'recommended-v14', 400, {}),
+    ('peak-edge-small', 'hi-pso', 'recommended-v14', 250, {'n_particles': 6}),
+    # recorded when the climb trace after a peak and the survey's walk of the target's
+    # own slice became part of `recommended` (2026-12-22, seventeenth round)
+    ('walk-target-budget', 'hi-pso', 'recommended', 400, {}),
+    ('walk-target-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
 )
 SEEDS = (0, 1, 7)
 

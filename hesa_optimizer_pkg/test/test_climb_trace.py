@@ -3,9 +3,10 @@
 Line climbs stop where every single-axis step is worse or infeasible; on a bump cut by the
 constraint that is a corner of the feasible staircase, often far below the bump's best
 boundary design.  Once a climb has ended at a peak (a multimodal landscape),
-``recommended`` traces the boundary from a climb end that ranks among the three best climb
-ends so far (``climb_trace_patience=1``, ``climb_trace_rank=3``) and climbs again; the
-trace's designs are not basin seeds.  ``recommended-v14`` is the same without it.
+``recommended-v15`` (and ``recommended``) traces the boundary from a climb end that ranks
+among the three best climb ends so far (``climb_trace_patience=1``,
+``climb_trace_rank=3``) and climbs again; the trace's designs are not basin seeds.
+``recommended-v14`` is the same without it.
 """
 
 from hesa_optimizer_pkg.core import landscapes as LS
@@ -15,6 +16,8 @@ from hesa_optimizer_pkg.core.errors import RequestError
 from optimizer_synthetic import hits_at_budget
 import pytest
 from test_basin_climbs import _engine
+
+TRACED = 'recommended-v15'           # recommended-v14 + the climb trace
 
 
 def _traced(engine):
@@ -50,7 +53,7 @@ def test_a_climb_end_on_the_boundary_is_traced_up_to_the_bump_optimum():
     """Run seed 6: a trace takes a climb end 1.4e-2 below the optimum to it; v14 misses."""
     table = _multimodal_s47()
     k_opt, opt = table.optimum(0)
-    engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), seed=6)
+    engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), TRACED, seed=6)
     calls = _traced(engine)
     engine.solve()
     assert engine.counting.best_key == k_opt
@@ -66,7 +69,7 @@ def test_a_climb_end_on_the_boundary_is_traced_up_to_the_bump_optimum():
 def test_only_climb_ends_among_the_best_few_are_traced():
     table = _multimodal_s47()
     for rank in (1, 3):
-        engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), seed=6,
+        engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), TRACED, seed=6,
                          climb_trace_rank=rank)
         calls = _traced(engine)
         engine.solve()
@@ -79,20 +82,20 @@ def test_no_trace_before_a_peak_so_runs_without_one_are_unchanged():
     """An interior-monotone instance has no peak: every evaluation as in v14."""
     table = LS.synthetic_table('interior-monotone', [3])
     runs = {}
-    for variant in ('recommended', 'recommended-v14'):
+    for variant in (TRACED, 'recommended-v14'):
         engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), variant, seed=4)
         calls = _traced(engine)
         r = engine.solve()
         assert engine.peak is None and calls == []
         runs[variant] = ([h.n_evaluations for h in r.history], r.best_objective,
                          engine.counting.evaluated_designs()[0].tolist())
-    assert runs['recommended'] == runs['recommended-v14']
+    assert runs[TRACED] == runs['recommended-v14']
 
 
 def test_climb_traces_reach_the_boundary_optimum_more_often():
     """Run seeds 0-29 on s47: measured 15 of 30 against 7 (seventeenth round)."""
     table = _multimodal_s47()
-    traced = hits_at_budget(table, 'recommended', seeds=range(30))
+    traced = hits_at_budget(table, TRACED, seeds=range(30))
     plain = hits_at_budget(table, 'recommended-v14', seeds=range(30))
     assert traced >= plain + 5, (traced, plain)
 

@@ -498,3 +498,42 @@ def test_a_trace_with_an_unblocked_long_dimension_keeps_the_plane(table):
     left, best_left = _trace_then_walk(table, start, trace_leaves_plane=True)
     assert full > 2 * len(SHAPE)           # it traced (more than its axis neighbours)
     assert (left, best_left) == (full, best_full)
+
+
+def _walks_and_surveys(eng, watched):
+    """Record the slice walks and surveys in order: (name, args, watched design evaluated)."""
+    calls = []
+    for name in ('_walk_slice', '_survey_slices'):
+        method = getattr(eng.local, name)
+
+        def recorded(*args, _method=method, _name=name, **kwargs):
+            calls.append((_name, args, bool(eng.cached(watched[None, :])[0])))
+            return _method(*args, **kwargs)
+        setattr(eng.local, name, recorded)
+    return calls
+
+
+@pytest.mark.parametrize('walk_target', [False, True])
+def test_the_survey_walks_the_target_slice_first_with_survey_walks_target(table, walk_target):
+    """``survey_walks_target``: the target's slice is walked before the survey probes.
+
+    The target: slice (0, 0)'s boundary design at k_t's first candidate, far along the
+    staircase from the slice's best.  The survey then probes from that design as before.
+    """
+    feasible = (table.violation <= 0).reshape(SHAPE)
+    start = np.array([0, 0, int(np.flatnonzero(feasible[0, 0, :, 0]).max()), 0])
+    slice_best = _slice_best(table, (0, 0))
+    oracle = orc.CountingOracle(table)
+    eng = _engine(oracle, slice_survey=1, survey_walks_target=walk_target)
+    calls = _walks_and_surveys(eng, slice_best)
+    _offer_start(eng, oracle, start)
+    assert eng.local.walk()
+    names = [name for name, _, _ in calls]
+    survey = names.index('_survey_slices')
+    # the slice's best boundary design is evaluated before the survey only with the option
+    assert calls[survey][2] is walk_target
+    if walk_target:
+        assert survey == 1 and tuple(calls[0][1][0][:2]) == (0, 0)
+        np.testing.assert_array_equal(calls[survey][1][2], start)   # probes from start
+    else:
+        assert survey == 0 and calls[survey][1][2] is None            # from the target

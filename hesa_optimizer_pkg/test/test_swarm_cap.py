@@ -87,12 +87,18 @@ def test_v14_is_v13_with_box_edge_peaks_and_no_survey_after_a_peak():
     assert not v13.peak_at_box_edge and not v13.peak_skips_survey
 
 
-def test_recommended_is_v14_that_traces_the_best_climb_ends_after_a_peak():
-    assert P.VARIANTS['recommended'] == P.resolve_config('recommended-v14',
-                                                         climb_trace_patience=1,
-                                                         climb_trace_rank=3)
+def test_v15_is_v14_that_traces_the_best_climb_ends_after_a_peak():
+    assert P.VARIANTS['recommended-v15'] == P.resolve_config('recommended-v14',
+                                                             climb_trace_patience=1,
+                                                             climb_trace_rank=3)
     v14 = P.VARIANTS['recommended-v14']
     assert v14.climb_trace_patience == 0 and v14.climb_trace_rank == 0
+
+
+def test_recommended_is_v15_whose_survey_walks_the_target_slice_first():
+    assert P.VARIANTS['recommended'] == P.resolve_config('recommended-v15',
+                                                         survey_walks_target=True)
+    assert not P.VARIANTS['recommended-v15'].survey_walks_target
 
 
 def test_bad_swarm_cap_is_refused():

@@ -436,6 +436,13 @@ LANDSCAPES: Dict[str, Landscape] = {ls.name: ls for ls in (
               'HPA volume 0.45 l, c+ = 1.65e4 N s/m',
               overrides={'preset': 'gear-motor', 'hpa_volume_m3': 0.45e-3},
               damping_bound=1.65e4),
+    # seventeenth round: built as the held-out h61 with hesa sweep --params, below target
+    # under eta_load (C5 9 of 10), then used to choose the survey's walk of the target's
+    # slice (so moved to the tuning half, with its eta_load twin below)
+    Landscape('twin-gear-motor-rex-21-hpa-p0-3.8e5-bound-1.5e4', 'tuning', 'gear-motor '
+              'preset, R_ex = 21 Ohm, HPA pre-charge 3.8e5 Pa, c+ = 1.5e4 N s/m',
+              overrides={'preset': 'gear-motor', 'external_resistance_ohm': 21.0,
+                         'hpa_precharge_pressure_pa': 3.8e5}, damping_bound=1.5e4),
     # fifth round: fresh synthetic instances (the first ones had become easy for the tuned
     # variant: 1,338 of 1,350 tuning hits, while 20 new multimodal instances gave 74 %)
     *_synthetic_instances('t3', 'tuning', _FIFTH_TUNING_SEEDS, _FIFTH_MULTIMODAL_SEEDS),
@@ -537,6 +544,9 @@ ETA_LOAD_TWINS = {
     'twin-gear-motor-hpa-v0-0.2l-eta-load-bound-1.2e4':
         'twin-gear-motor-hpa-v0-0.2l-bound-1.2e4',
     'twin-rex-30-eta-load-bound-1.3e4': 'twin-rex-30-bound-1.3e4',
+    # seventeenth round (the held-out h61 under eta_load, moved to the tuning half)
+    'twin-gear-motor-rex-21-hpa-p0-3.8e5-eta-load-bound-1.5e4':
+        'twin-gear-motor-rex-21-hpa-p0-3.8e5-bound-1.5e4',
 }
 LANDSCAPES.update({
     name: replace(LANDSCAPES[base], name=name, objective='eta_load',

@@ -310,7 +310,9 @@ class LocalPhases:
         that moves the target, the polish goes on from there (``cross_lines_rewalk``: with
         a walk of the new target, after a trace with ``rewalk_trace``, before any
         descent).  With ``walk_line_climb`` every boundary walk of a slice ends with a line
-        climb from that slice's best design.  Returns False when the budget is spent.
+        climb from that slice's best design.  With ``survey_walks_target`` the survey walks
+        the target's own slice before it probes the others.  Returns False when the budget
+        is spent.
         """
         eng = self.engine
         if eng.target.idx is None or eng.target.viol > 0 or self.space.dim < 3:
@@ -352,6 +354,16 @@ class LocalPhases:
         plane = (long_dim, short_dim, d)
         if self._survey_open():
             self.surveyed = True
+            if d and self.cfg.survey_walks_target:
+                # the target's own slice first: the survey of the others can spend the
+                # budget before its walks reach this one (the survey's probes still start
+                # from where this walk started)
+                origin = center if origin is None else np.array(origin, dtype=np.int64)
+                key = self._walk_key(d, origin[slice_dims])
+                if key not in self.polished:
+                    if not self._walk_slice(origin, long_dim, short_dim, d):
+                        return False
+                    self.polished.add(key)
             found = self._survey_slices(plane, slice_dims, origin)
             if found is None:
                 return False

@@ -131,6 +131,10 @@ class SwarmConfig:
     #: boundary.  The survey and its walks run from the boundary design of the nearer
     #: side; any other target inside the plane gives the survey up as before
     survey_blocked_steps: int = 0
+    #: with slice_survey: before the survey probes the other slices, walk the boundary of
+    #: the target's own slice (the survey's 300-odd evaluations can spend the budget before
+    #: its walks reach that slice); the probes still start from where that walk started
+    survey_walks_target: bool = False
     #: the survey starts each slice's probe from the nearest probed slice's answer
     survey_warm_start: bool = False
     #: the survey stops after this many slices in a row (nearest first) whose probe found
@@ -325,9 +329,12 @@ VARIANTS['recommended-v14'] = replace(VARIANTS['recommended-v13'], peak_at_box_e
                                       peak_skips_survey=True)
 #: recommended-v14 whose basin climbs, once a climb has ended at a peak, trace the
 #: constraint boundary from an end among the three best climb ends so far (seventeenth
-#: round, chosen on the tuning half; docs/optimizer.md).
-VARIANTS['recommended'] = replace(VARIANTS['recommended-v14'], climb_trace_patience=1,
-                                  climb_trace_rank=3)
+#: round, first step), kept for comparison.
+VARIANTS['recommended-v15'] = replace(VARIANTS['recommended-v14'], climb_trace_patience=1,
+                                      climb_trace_rank=3)
+#: recommended-v15 whose slice survey walks the target's own slice first (seventeenth
+#: round, second step, chosen on the tuning half; docs/optimizer.md).
+VARIANTS['recommended'] = replace(VARIANTS['recommended-v15'], survey_walks_target=True)
 
 
 def swarm_config_digest(variant: str = 'improved', overrides: Optional[Mapping] = None) -> str:
