@@ -30,7 +30,7 @@ def _traced(engine):
             return trace()
         before = set(engine.counting.evaluated_designs()[0].tolist())
         start = float(engine.focus.obj)
-        ends = [o for _, o in engine.climb_ends]
+        ends = list(engine.climb_end_objectives)
         ok = trace(patience, in_plane)
         new = set(engine.counting.evaluated_designs()[0].tolist()) - before
         calls.append({'start': start, 'end': float(engine.focus.obj), 'new': new,

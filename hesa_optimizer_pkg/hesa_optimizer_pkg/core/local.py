@@ -232,7 +232,8 @@ class LocalPhases:
         judged by Deb's rule, so where that fails only evaluations are lost.  With
         ``trace_leaves_plane`` and the long dimension blocked, the moves within the plane
         of the two longest dimensions are left to the slice walk that follows (it walks
-        that plane's whole boundary).
+        that plane's whole boundary).  ``patience`` overrides ``trace_patience``;
+        ``in_plane`` keeps the in-plane moves (no walk follows: a basin climb's trace).
         """
         eng = self.engine
         if eng.target.idx is None or eng.target.viol > 0:
@@ -358,7 +359,7 @@ class LocalPhases:
                 # the target's own slice first: the survey of the others can spend the
                 # budget before its walks reach this one (the survey's probes still start
                 # from where this walk started)
-                origin = center if origin is None else np.array(origin, dtype=np.int64)
+                origin = center if origin is None else origin
                 key = self._walk_key(d, origin[slice_dims])
                 if key not in self.polished:
                     if not self._walk_slice(origin, long_dim, short_dim, d):

@@ -399,7 +399,7 @@ class Engine:
         self.stop_reason = None
         self.local = LocalPhases(self)
         self.climbed = set()          # flat keys of basin seeds climbed and where they ended
-        self.climb_ends = []          # (indices, objective) of each basin climb's end
+        self.climb_end_objectives = []    # objective of each feasible basin climb's end
         self.peak = None              # flat key of the first interior peak a climb ended at
         self.peak_sampled = False
 
@@ -605,8 +605,7 @@ class Engine:
             end = int(self.space.flat(self.focus.idx[None, :])[0])
             self.climbed.add(end)
             if ok and self.focus.viol <= 0:
-                self.climb_ends.append((np.array(self.focus.idx, dtype=np.int64),
-                                        float(self.focus.obj)))
+                self.climb_end_objectives.append(float(self.focus.obj))
             if ok and self.peak is None and self.local.interior_peak(self.focus.idx):
                 self.peak = end
             self.focus = None
@@ -615,11 +614,15 @@ class Engine:
         return True
 
     def _ranks_for_trace(self) -> bool:
-        """Whether the focus (a climb's end) ranks among the climb_trace_rank best ends."""
+        """Whether the focus (a climb's end) is worth a trace: feasible, among the best ends.
+
+        Among the climb_trace_rank best climb ends so far (0: any); an infeasible focus has
+        no boundary to trace from.
+        """
+        if self.focus.viol > 0:
+            return False
         r = self.cfg.climb_trace_rank
-        if not r or self.focus.viol > 0:
-            return not r
-        return sum(o > self.focus.obj for _, o in self.climb_ends) < r
+        return not r or sum(o > self.focus.obj for o in self.climb_end_objectives) < r
 
     def _sample(self, n: Optional[int] = None) -> bool:
         """Evaluate n (default initial_sample) Sobol designs; False when the run stops."""
