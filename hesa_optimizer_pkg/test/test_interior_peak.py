@@ -236,8 +236,8 @@ def test_no_slice_survey_runs_once_a_peak_is_seen_with_peak_skips_survey():
     k_opt, _ = table.optimum(0)
     seen = {}
     for skip in (True, False):
-        # the sixteenth round's variant (recommended-v14): recommended's walk of the
-        # target's slice before the survey takes another path on this run
+        # the sixteenth round's variant (recommended-v14): with the climb trace
+        # (recommended-v15 and later) this run reaches no survey even without the option
         engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), 'recommended-v14',
                          seed=1, peak_skips_survey=skip)
         calls = _surveys(engine)
