@@ -90,6 +90,10 @@ HI_PSO_METHODS = {
     'try-ctrace-2-r3': ('recommended-v14', {'climb_trace_patience': 2, 'climb_trace_rank': 3}),
     'recommended-v15': ('recommended-v15', {}),
     'try-walk-first': ('recommended-v15', {'survey_walks_target': True}),
+    'recommended-v16': ('recommended-v16', {}),
+    # eighteenth round: the best design so far polished before the swarm's best when it is
+    # better (recommended = v16 + try-best-first)
+    'try-best-first': ('recommended-v16', {'polish_best_first': True}),
     # ablations of the improved variant
     'abl-no-trace': ('improved', {'boundary_trace': False}),
     'abl-no-trace-no-ls': ('improved', {'boundary_trace': False, 'local_search': False}),

@@ -90,8 +90,12 @@ CASES = (
     ('peak-edge-small', 'hi-pso', 'recommended-v14', 250, {'n_particles': 6}),
     # recorded when the climb trace after a peak and the survey's walk of the target's
     # own slice became part of `recommended` (2026-12-22, seventeenth round)
-    ('walk-target-budget', 'hi-pso', 'recommended', 400, {}),
-    ('walk-target-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
+    ('walk-target-budget', 'hi-pso', 'recommended-v16', 400, {}),
+    ('walk-target-small', 'hi-pso', 'recommended-v16', 250, {'n_particles': 6}),
+    # recorded when polishing the best so far before a worse swarm best became part of
+    # `recommended` (2026-12-22, eighteenth round)
+    ('best-first-budget', 'hi-pso', 'recommended', 400, {}),
+    ('best-first-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
 )
 SEEDS = (0, 1, 7)
 

@@ -95,10 +95,16 @@ def test_v15_is_v14_that_traces_the_best_climb_ends_after_a_peak():
     assert v14.climb_trace_patience == 0 and v14.climb_trace_rank == 0
 
 
-def test_recommended_is_v15_whose_survey_walks_the_target_slice_first():
-    assert P.VARIANTS['recommended'] == P.resolve_config('recommended-v15',
-                                                         survey_walks_target=True)
+def test_v16_is_v15_whose_survey_walks_the_target_slice_first():
+    assert P.VARIANTS['recommended-v16'] == P.resolve_config('recommended-v15',
+                                                             survey_walks_target=True)
     assert not P.VARIANTS['recommended-v15'].survey_walks_target
+
+
+def test_recommended_is_v16_that_polishes_a_better_best_so_far_first():
+    assert P.VARIANTS['recommended'] == P.resolve_config('recommended-v16',
+                                                         polish_best_first=True)
+    assert not P.VARIANTS['recommended-v16'].polish_best_first
 
 
 def test_bad_swarm_cap_is_refused():

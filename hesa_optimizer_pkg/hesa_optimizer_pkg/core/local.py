@@ -336,7 +336,7 @@ class LocalPhases:
             side = 0
             if self.cfg.slice_interior_edge and center[short_dim] not in (
                     0, self.shape[short_dim] - 1):
-                if self.cfg.survey_blocked_steps and self._survey_open():
+                if self.cfg.survey_blocked_steps and self.survey_open():
                     side = self._blocked_side(center, long_dim)
                     if side is None:
                         return False
@@ -353,7 +353,7 @@ class LocalPhases:
             else:
                 d = 0                # interior along L: each line's best by a line climb
         plane = (long_dim, short_dim, d)
-        if self._survey_open():
+        if self.survey_open():
             self.surveyed = True
             if d and self.cfg.survey_walks_target:
                 # the target's own slice first: the survey of the others can spend the
@@ -384,7 +384,7 @@ class LocalPhases:
         # from them); walking interior slices line by line costs more than it finds
         return self._climb_slices(plane, slice_dims) if d else True
 
-    def _survey_open(self) -> bool:
+    def survey_open(self) -> bool:
         """Whether the next walk surveys the slices.
 
         Once per run, and never after a peak with ``peak_skips_survey`` (the slices'

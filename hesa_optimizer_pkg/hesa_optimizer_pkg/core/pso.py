@@ -103,6 +103,10 @@ class SwarmConfig:
     #: polish (trace + descent) each swarm's own best before its restart, not only the
     #: best design so far (basin hopping: a new basin is refined even if not yet the best)
     polish_swarm_best: bool = False
+    #: with polish_swarm_best, while the run's one slice survey is still to come: when the
+    #: best design so far is feasible and better than the swarm's best (a probe climb's
+    #: end, say), polish it first, so that the survey starts from the better design
+    polish_best_first: bool = False
     #: check from the evaluations that feasibility is monotone along every traced line;
     #: after this many lines that contradict it, the boundary trace is dropped (0: never)
     trace_monotone_checks: int = 0
@@ -333,8 +337,11 @@ VARIANTS['recommended-v14'] = replace(VARIANTS['recommended-v13'], peak_at_box_e
 VARIANTS['recommended-v15'] = replace(VARIANTS['recommended-v14'], climb_trace_patience=1,
                                       climb_trace_rank=3)
 #: recommended-v15 whose slice survey walks the target's own slice first (seventeenth
-#: round, second step, chosen on the tuning half; docs/optimizer.md).
-VARIANTS['recommended'] = replace(VARIANTS['recommended-v15'], survey_walks_target=True)
+#: round, second step), kept for comparison.
+VARIANTS['recommended-v16'] = replace(VARIANTS['recommended-v15'], survey_walks_target=True)
+#: recommended-v16 that polishes the best design so far before the swarm's best when it
+#: is better (eighteenth round, chosen on the tuning half; docs/optimizer.md).
+VARIANTS['recommended'] = replace(VARIANTS['recommended-v16'], polish_best_first=True)
 
 
 def swarm_config_digest(variant: str = 'improved', overrides: Optional[Mapping] = None) -> str:
@@ -546,6 +553,10 @@ class Engine:
             early = max(early, cfg.peak_climbs)
         if early and discrete and not self._climb_basins(early):
             return False
+        if (cfg.polish_swarm_best and cfg.polish_best_first and self.local.survey_open()
+                and self._best_beats(sbest) and (cfg.local_search or cfg.boundary_trace)
+                and not self.local.polish()):
+            return False
         if cfg.polish_swarm_best and sbest.idx is not None:
             self.focus = ops.Best(self.space.dim)
             self.focus.offer(sbest.obj, sbest.viol, self.coords.position_of(sbest.idx),
@@ -562,6 +573,12 @@ class Engine:
         self.n_restarts += 1
         self._record('restart', np.zeros((0, self.space.dim)))
         return True
+
+    def _best_beats(self, sbest: ops.Best) -> bool:
+        """Whether the best so far is feasible and better than the swarm's best sbest."""
+        if self.best.idx is None or self.best.viol > 0 or sbest.idx is None:
+            return False
+        return bool(sbest.viol > 0 or self.best.obj > sbest.obj)
 
     def _climb_basins(self, n: Optional[int] = None, until_peak: bool = False) -> bool:
         """Line-climb from n (default basin_climbs) best basin seeds not climbed yet.
