@@ -71,7 +71,7 @@ def test_exact_models_reach_the_optimum_with_one_evaluation(quadratic):
 def test_the_step_runs_once_per_target(quadratic):
     eng, oracle = _engine(quadratic)
     _evaluate_spread(eng, oracle, 80, exclude=_optimum(quadratic))
-    eng.local.polished.add(('model', eng.local._flat_key(eng.best.idx)))
+    eng.local.polished.add(('model', eng.local.flat_key(eng.best.idx)))
     used = oracle.n_evaluations
     assert eng.local.model_step() is False
     assert oracle.n_evaluations == used

@@ -53,58 +53,38 @@ def test_a_capped_swarm_restarts_after_that_many_iterations():
     assert max(free) > 4
 
 
-def test_v10_is_v9_with_a_ten_iteration_swarm_cap_and_the_rewalk():
-    assert P.VARIANTS['recommended-v10'] == P.resolve_config(
-        'recommended-v9', swarm_max_iterations=10, cross_lines_rewalk=True)
-    v9 = P.VARIANTS['recommended-v9']
-    assert v9.swarm_max_iterations is None and not v9.cross_lines_rewalk
+#: each variant since the twelfth round: (name, the variant it extends, its settings,
+#: those settings' values in that variant)
+VARIANT_STEPS = [
+    ('recommended-v10', 'recommended-v9', {'swarm_max_iterations': 10,
+                                           'cross_lines_rewalk': True},
+     {'swarm_max_iterations': None, 'cross_lines_rewalk': False}),
+    ('recommended-v11', 'recommended-v10', {'rewalk_trace': False}, {'rewalk_trace': True}),
+    ('recommended-v12', 'recommended-v11', {'walk_line_climb': True},
+     {'walk_line_climb': False}),
+    ('recommended-v13', 'recommended-v12', {'survey_blocked_steps': 3},
+     {'survey_blocked_steps': 0}),
+    ('recommended-v14', 'recommended-v13', {'peak_at_box_edge': True,
+                                            'peak_skips_survey': True},
+     {'peak_at_box_edge': False, 'peak_skips_survey': False}),
+    ('recommended-v15', 'recommended-v14', {'climb_trace_patience': 1, 'climb_trace_rank': 3},
+     {'climb_trace_patience': 0, 'climb_trace_rank': 0}),
+    ('recommended-v16', 'recommended-v15', {'survey_walks_target': True},
+     {'survey_walks_target': False}),
+    ('recommended', 'recommended-v16', {'polish_best_first': True},
+     {'polish_best_first': False}),
+]
 
 
-def test_v11_is_v10_whose_rewalk_skips_the_trace():
-    assert P.VARIANTS['recommended-v11'] == P.resolve_config('recommended-v10',
-                                                             rewalk_trace=False)
-    assert P.VARIANTS['recommended-v10'].rewalk_trace
+@pytest.mark.parametrize('name, base, settings, before', VARIANT_STEPS,
+                         ids=[step[0] for step in VARIANT_STEPS])
+def test_each_variant_is_the_one_before_plus_its_settings(name, base, settings, before):
+    assert P.VARIANTS[name] == P.resolve_config(base, **settings)
+    assert {k: getattr(P.VARIANTS[base], k) for k in before} == before
 
 
-def test_v12_is_v11_whose_slice_walks_end_with_a_line_climb():
-    assert P.VARIANTS['recommended-v12'] == P.resolve_config('recommended-v11',
-                                                             walk_line_climb=True)
-    assert not P.VARIANTS['recommended-v11'].walk_line_climb
-
-
-def test_v13_is_v12_that_surveys_from_a_blocked_target_near_its_boundary():
-    assert P.VARIANTS['recommended-v13'] == P.resolve_config('recommended-v12',
-                                                             survey_blocked_steps=3)
-    assert P.VARIANTS['recommended-v12'].survey_blocked_steps == 0
-    assert not P.VARIANTS['recommended'].trace_leaves_plane      # an option, not adopted
-
-
-def test_v14_is_v13_with_box_edge_peaks_and_no_survey_after_a_peak():
-    assert P.VARIANTS['recommended-v14'] == P.resolve_config('recommended-v13',
-                                                             peak_at_box_edge=True,
-                                                             peak_skips_survey=True)
-    v13 = P.VARIANTS['recommended-v13']
-    assert not v13.peak_at_box_edge and not v13.peak_skips_survey
-
-
-def test_v15_is_v14_that_traces_the_best_climb_ends_after_a_peak():
-    assert P.VARIANTS['recommended-v15'] == P.resolve_config('recommended-v14',
-                                                             climb_trace_patience=1,
-                                                             climb_trace_rank=3)
-    v14 = P.VARIANTS['recommended-v14']
-    assert v14.climb_trace_patience == 0 and v14.climb_trace_rank == 0
-
-
-def test_v16_is_v15_whose_survey_walks_the_target_slice_first():
-    assert P.VARIANTS['recommended-v16'] == P.resolve_config('recommended-v15',
-                                                             survey_walks_target=True)
-    assert not P.VARIANTS['recommended-v15'].survey_walks_target
-
-
-def test_recommended_is_v16_that_polishes_a_better_best_so_far_first():
-    assert P.VARIANTS['recommended'] == P.resolve_config('recommended-v16',
-                                                         polish_best_first=True)
-    assert not P.VARIANTS['recommended-v16'].polish_best_first
+def test_the_trace_that_leaves_the_plane_is_an_option_not_adopted():
+    assert not P.VARIANTS['recommended'].trace_leaves_plane
 
 
 def test_bad_swarm_cap_is_refused():

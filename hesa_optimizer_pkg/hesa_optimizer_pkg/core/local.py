@@ -116,8 +116,8 @@ class LocalPhases:
         near = np.asarray(center, dtype=np.int64)[None, :] + self.axis_steps
         return near, self._in_box(near)
 
-    def _flat_key(self, idx) -> int:
-        """Flat index of one design's indices (the key of ``polished`` and ``inside_at``)."""
+    def flat_key(self, idx) -> int:
+        """Flat index of one design's indices (key of ``polished``, ``inside_at``, ``climbed``)."""
         return int(self.space.flat(idx[None, :])[0])
 
     # --- neighbourhood descent -----------------------------------------
@@ -133,7 +133,7 @@ class LocalPhases:
         ring = offsets
         while True:
             center = eng.target.idx
-            key = self._flat_key(center)
+            key = self.flat_key(center)
             if key in self.polished:
                 return True
             if self.cfg.descent == 'coordinate':
@@ -346,7 +346,7 @@ class LocalPhases:
                     # inside the plane: slices are not this landscape's structure; the
                     # survey is given up if the polish ends here (polish), not at a
                     # passing target
-                    self.inside_at = self._flat_key(center)
+                    self.inside_at = self.flat_key(center)
                     return True
             if side:
                 d, origin = side     # survey from the boundary design of the target's line
@@ -406,7 +406,7 @@ class LocalPhases:
         (offered: the polish goes on from it), None when the budget is spent.
         """
         eng = self.engine
-        key = self._flat_key(center)
+        key = self.flat_key(center)
         near, inside = self._axis_neighbours(center)
         blocked = False
         for q in near[inside]:
@@ -414,7 +414,7 @@ class LocalPhases:
             if not ok:
                 return None
             blocked = blocked or not feasible
-        if self._flat_key(eng.target.idx) != key:
+        if self.flat_key(eng.target.idx) != key:
             return 'moved'
         if not blocked:
             return 0
@@ -463,7 +463,7 @@ class LocalPhases:
         is spent.
         """
         eng = self.engine
-        key = ('cross', self._flat_key(center))
+        key = ('cross', self.flat_key(center))
         if key in self.polished:
             return False
         self.polished.add(key)
@@ -480,7 +480,7 @@ class LocalPhases:
                     return None
                 if not feasible and not self._boundary_from_infeasible(q, long_dim):
                     return None
-        return self._flat_key(eng.target.idx) != key[1]
+        return self.flat_key(eng.target.idx) != key[1]
 
     def _boundary_from_infeasible(self, q, i) -> bool:
         """Boundary search along i from infeasible q towards its less violating neighbour.
@@ -560,7 +560,7 @@ class LocalPhases:
                     q[j] += s
                     if 0 <= q[j] < self.shape[j]:
                         slices.append(q)
-            before = self._flat_key(center)
+            before = self.flat_key(center)
             if self.cfg.slice_probe_neighbours:
                 slices = self._probe_order(slices, plane, slice_dims)
                 if slices is None:
@@ -572,7 +572,7 @@ class LocalPhases:
                 if not self._walk_slice(start, long_dim, short_dim, d):
                     return False
                 self.polished.add(key)
-            if self._flat_key(eng.target.idx) == before:
+            if self.flat_key(eng.target.idx) == before:
                 return True
 
     def _probe_order(self, slices, plane, slice_dims):
@@ -750,14 +750,14 @@ class LocalPhases:
         """
         eng = self.engine
         while eng.target.idx is not None:
-            before = self._flat_key(eng.target.idx)
+            before = self.flat_key(eng.target.idx)
             for i in range(self.space.dim):
                 ok, _, _ = self._line_climb(np.array(eng.target.idx, dtype=np.int64), i)
                 if not eng.tick('climb', self.space.values(eng.target.idx[None, :])):
                     return False
                 if not ok:
                     return False
-            if self._flat_key(eng.target.idx) == before:
+            if self.flat_key(eng.target.idx) == before:
                 return True
         return True
 
@@ -793,7 +793,7 @@ class LocalPhases:
         the models.  Returns True (target improved), False (not), None (budget spent).
         """
         eng, space, cfg = self.engine, self.space, self.cfg
-        key = ('model', self._flat_key(eng.target.idx))
+        key = ('model', self.flat_key(eng.target.idx))
         if key in self.polished:
             return False
         self.polished.add(key)
@@ -882,7 +882,7 @@ class LocalPhases:
         while True:
             if eng.target.idx is None:
                 return True
-            start = self._flat_key(eng.target.idx)
+            start = self.flat_key(eng.target.idx)
             if self.cfg.model_step and eng.coords.discrete:
                 moved = self.model_step()
                 if moved is None:
@@ -908,7 +908,7 @@ class LocalPhases:
                 continue             # the new target is walked (rewalk_trace: traced first)
             if self.cfg.local_search and not self.descend():
                 return False
-            if self._flat_key(eng.target.idx) == start:
+            if self.flat_key(eng.target.idx) == start:
                 if self.inside_at == start:
                     self.surveyed = True     # polished inside the plane: no survey this run
                 return True

@@ -553,8 +553,9 @@ class Engine:
             early = max(early, cfg.peak_climbs)
         if early and discrete and not self._climb_basins(early):
             return False
-        if (cfg.polish_swarm_best and cfg.polish_best_first and self.local.survey_open()
-                and self._best_beats(sbest) and (cfg.local_search or cfg.boundary_trace)
+        polish_best = cfg.local_search or cfg.boundary_trace
+        if (polish_best and cfg.polish_swarm_best and cfg.polish_best_first
+                and self.local.survey_open() and self._best_beats(sbest)
                 and not self.local.polish()):
             return False
         if cfg.polish_swarm_best and sbest.idx is not None:
@@ -565,7 +566,7 @@ class Engine:
             self.focus = None
             if not ok:
                 return False
-        if (cfg.local_search or cfg.boundary_trace) and not self.local.polish():
+        if polish_best and not self.local.polish():
             return False
         if (cfg.basin_climbs > early and discrete
                 and not self._climb_basins(cfg.basin_climbs - early)):
@@ -594,8 +595,7 @@ class Engine:
             feasible = viol <= 0
             flat, obj, viol = flat[feasible], obj[feasible], viol[feasible]
             indices = self.space.unflat(flat)
-            best_key = None if self.best.idx is None else int(
-                self.space.flat(self.best.idx[None, :])[0])
+            best_key = None if self.best.idx is None else self.local.flat_key(self.best.idx)
             seeds = [k for k in ops.basin_seeds(indices, obj, np.array(self.space.shape),
                                                 self.cfg.basin_radius, self.cfg.basin_pool)
                      if int(flat[k]) not in self.climbed and int(flat[k]) != best_key]
@@ -608,18 +608,18 @@ class Engine:
             traced = self.peak is not None and self.cfg.climb_trace_patience > 0
             ok = self.local.climb()
             while ok and traced and self._ranks_for_trace():
-                end = int(self.space.flat(self.focus.idx[None, :])[0])
+                end = self.local.flat_key(self.focus.idx)
                 seen = set(self.counting.evaluated_designs()[0].tolist())
                 ok = self.local.trace(self.cfg.climb_trace_patience, in_plane=True)
                 # the trace's designs line the boundary of a basin climbed: not seeds
                 self.climbed.update(set(self.counting.evaluated_designs()[0].tolist()) - seen)
                 if not ok:
                     self.stop_reason = self.stop_reason or StopReason.BUDGET_EXHAUSTED
-                elif int(self.space.flat(self.focus.idx[None, :])[0]) == end:
+                elif self.local.flat_key(self.focus.idx) == end:
                     break
                 else:
                     ok = self.local.climb()
-            end = int(self.space.flat(self.focus.idx[None, :])[0])
+            end = self.local.flat_key(self.focus.idx)
             self.climbed.add(end)
             if ok and self.focus.viol <= 0:
                 self.climb_end_objectives.append(float(self.focus.obj))
