@@ -94,6 +94,10 @@ HI_PSO_METHODS = {
     # eighteenth round: the best design so far polished before the swarm's best when it is
     # better (recommended = v16 + try-best-first)
     'try-best-first': ('recommended-v16', {'polish_best_first': True}),
+    'recommended-v17': ('recommended-v17', {}),
+    # nineteenth round: once a peak is known, a climb end whose infeasible neighbour beats
+    # the best so far is traced too, with pairs (recommended = v17 + try-blocked-better)
+    'try-blocked-better': ('recommended-v17', {'climb_trace_blocked_better': True}),
     # ablations of the improved variant
     'abl-no-trace': ('improved', {'boundary_trace': False}),
     'abl-no-trace-no-ls': ('improved', {'boundary_trace': False, 'local_search': False}),

@@ -94,8 +94,12 @@ CASES = (
     ('walk-target-small', 'hi-pso', 'recommended-v16', 250, {'n_particles': 6}),
     # recorded when polishing the best so far before a worse swarm best became part of
     # `recommended` (2026-12-22, eighteenth round)
-    ('best-first-budget', 'hi-pso', 'recommended', 400, {}),
-    ('best-first-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
+    ('best-first-budget', 'hi-pso', 'recommended-v17', 400, {}),
+    ('best-first-small', 'hi-pso', 'recommended-v17', 250, {'n_particles': 6}),
+    # recorded when the trace of a climb end blocked below a better design became part of
+    # `recommended` (2026-12-22, nineteenth round)
+    ('blocked-better-budget', 'hi-pso', 'recommended', 400, {}),
+    ('blocked-better-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
 )
 SEEDS = (0, 1, 7)
 

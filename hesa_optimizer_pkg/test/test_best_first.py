@@ -14,6 +14,8 @@ from hesa_optimizer_pkg.core import landscapes as LS
 from hesa_optimizer_pkg.core import oracle as orc
 from test_basin_climbs import _engine
 
+CHOSEN = 'recommended-v17'           # recommended-v16 + polish_best_first
+
 
 def _polish_calls(engine):
     """Record each polish call: (polishes the best so far, target objective, best's)."""
@@ -41,7 +43,7 @@ def _run(variant, seed=5, family='interior-monotone', instance=23, **overrides):
 
 def test_a_better_best_so_far_is_polished_before_the_swarm_best():
     plain = _run('recommended-v16')
-    first = _run('recommended')
+    first = _run(CHOSEN)
     # without the option the first polish is the swarm's best, below the best so far
     assert not plain[0][0] and plain[0][1] < plain[0][2]
     # with it, the best so far (the same design: both runs are alike until then)
@@ -51,7 +53,7 @@ def test_a_better_best_so_far_is_polished_before_the_swarm_best():
 def test_the_order_is_unchanged_when_the_swarm_best_is_the_best():
     for seed in range(5):             # the swarm's best is the best so far at each polish
         plain = _run('recommended-v16', seed=seed)
-        first = _run('recommended', seed=seed)
+        first = _run(CHOSEN, seed=seed)
         assert plain[0] == first[0]
         assert not plain[0][0] and plain[0][1] == plain[0][2]
 
@@ -60,6 +62,6 @@ def test_after_a_peak_the_swarm_best_is_polished_first_as_before():
     # syn-multimodal-t3 s12: the probe climbs end at a peak above the swarm's best; the
     # survey will not run, so the order is recommended-v16's
     plain = _run('recommended-v16', seed=0, family='multimodal', instance=12)
-    first = _run('recommended', seed=0, family='multimodal', instance=12)
+    first = _run(CHOSEN, seed=0, family='multimodal', instance=12)
     assert not first[0][0] and first[0][1] < first[0][2]
     assert first[:2] == plain[:2]

@@ -25,13 +25,13 @@ def _traced(engine):
     calls = []
     trace = engine.local.trace
 
-    def recorded(patience=None, in_plane=False):
+    def recorded(patience=None, in_plane=False, pairs=False):
         if patience is None:                  # the polish's own trace
             return trace()
         before = set(engine.counting.evaluated_designs()[0].tolist())
         start = float(engine.focus.obj)
         ends = list(engine.climb_end_objectives)
-        ok = trace(patience, in_plane)
+        ok = trace(patience, in_plane, pairs)
         new = set(engine.counting.evaluated_designs()[0].tolist()) - before
         calls.append({'start': start, 'end': float(engine.focus.obj), 'new': new,
                       'earlier_ends': ends, 'peak': engine.peak, 'patience': patience})

@@ -71,8 +71,10 @@ VARIANT_STEPS = [
      {'climb_trace_patience': 0, 'climb_trace_rank': 0}),
     ('recommended-v16', 'recommended-v15', {'survey_walks_target': True},
      {'survey_walks_target': False}),
-    ('recommended', 'recommended-v16', {'polish_best_first': True},
+    ('recommended-v17', 'recommended-v16', {'polish_best_first': True},
      {'polish_best_first': False}),
+    ('recommended', 'recommended-v17', {'climb_trace_blocked_better': True},
+     {'climb_trace_blocked_better': False}),
 ]
 
 

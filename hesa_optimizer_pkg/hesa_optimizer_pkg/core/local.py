@@ -220,7 +220,8 @@ class LocalPhases:
         if infeasible_at and any(f and t > infeasible_at[0] for t, f in seen):
             self.nonmonotone += 1
 
-    def trace(self, patience: Optional[int] = None, in_plane: bool = False) -> bool:
+    def trace(self, patience: Optional[int] = None, in_plane: bool = False,
+              pairs: bool = False) -> bool:
         """Walk the feasibility boundary through the target; False when out of budget.
 
         For every dimension i whose next candidate (direction d) is infeasible, and
@@ -233,7 +234,8 @@ class LocalPhases:
         ``trace_leaves_plane`` and the long dimension blocked, the moves within the plane
         of the two longest dimensions are left to the slice walk that follows (it walks
         that plane's whole boundary).  ``patience`` overrides ``trace_patience``;
-        ``in_plane`` keeps the in-plane moves (no walk follows: a basin climb's trace).
+        ``in_plane`` keeps the in-plane moves (no walk follows: a basin climb's trace);
+        ``pairs`` steps pairs of dimensions too, as ``trace_pairs`` does.
         """
         eng = self.engine
         if eng.target.idx is None or eng.target.viol > 0:
@@ -256,7 +258,7 @@ class LocalPhases:
             if any(i == self.plane_dims[0] for i, _ in blocked):
                 plane = self.plane_dims      # walked next, boundary and all
         for i, d in blocked:
-            for move in self._moves(i):
+            for move in self._moves(i, pairs):
                 if i in plane and all(j in plane for j, _ in move):
                     continue
                 pos = center.copy()
@@ -275,15 +277,15 @@ class LocalPhases:
                     fails = 0 if eng.target.obj > before else fails + 1
         return True
 
-    def _moves(self, i):
+    def _moves(self, i, pairs: bool = False):
         """Return the steps along the boundary that re-fit dimension i: axes, then pairs.
 
-        Pairs (``trace_pairs``) step two other dimensions at once, which reaches boundary
-        points that single-axis steps pass by on a staircase.
+        Pairs (``trace_pairs``, or ``pairs``) step two other dimensions at once, which
+        reaches boundary points that single-axis steps pass by on a staircase.
         """
         others = [j for j in range(self.space.dim) if j != i]
         moves = [((j, s),) for j in others for s in (1, -1)]
-        if self.cfg.trace_pairs:
+        if self.cfg.trace_pairs or pairs:
             moves += [((j, s), (k, t)) for a, j in enumerate(others) for k in others[a + 1:]
                       for s in (1, -1) for t in (1, -1)]
         return moves
@@ -780,6 +782,16 @@ class LocalPhases:
         if not evaluated.all() or (viol > 0).any():
             return False
         return bool((obj[1:] < obj[0]).all())
+
+    def blocked_above(self, idx, level: float) -> bool:
+        """Whether an evaluated axis neighbour of idx is infeasible and better than level.
+
+        By the evaluations held (none made): the constraint cuts off a slope from idx that
+        rises above ``level``, so the boundary near idx may hold a design above it.
+        """
+        near, inside = self._axis_neighbours(idx)
+        obj, viol, evaluated = self.engine.counting.lookup(near[inside])
+        return bool(np.any(evaluated & (viol > 0) & (obj > level)))
 
     def model_step(self):
         """Quadratic response-surface step from the target, once per target.

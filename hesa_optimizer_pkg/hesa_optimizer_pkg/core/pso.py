@@ -206,6 +206,12 @@ class SwarmConfig:
     #: with climb_trace_patience: trace only a climb end among the best this many ends of
     #: the run's basin climbs so far (a low bump's boundary is not worth the trace; 0: all)
     climb_trace_rank: int = 0
+    #: with climb_trace_patience: also trace a climb end that is not among those best ends
+    #: when one of its evaluated axis neighbours is infeasible and better than the best
+    #: design so far (the constraint cuts off a slope that rises above the incumbent); that
+    #: trace also steps pairs of dimensions, which reach the corners of a staircase
+    #: boundary that single steps pass by
+    climb_trace_blocked_better: bool = False
     #: before a target's polish, fit full quadratics of the objective and of the violation
     #: to the evaluations nearest to it (at least model_points each, unit value
     #: coordinates) and evaluate, best predicted first, up to model_tries unevaluated
@@ -340,8 +346,12 @@ VARIANTS['recommended-v15'] = replace(VARIANTS['recommended-v14'], climb_trace_p
 #: round, second step), kept for comparison.
 VARIANTS['recommended-v16'] = replace(VARIANTS['recommended-v15'], survey_walks_target=True)
 #: recommended-v16 that polishes the best design so far before the swarm's best when it
-#: is better (eighteenth round, chosen on the tuning half; docs/optimizer.md).
-VARIANTS['recommended'] = replace(VARIANTS['recommended-v16'], polish_best_first=True)
+#: is better (eighteenth round), kept for comparison.
+VARIANTS['recommended-v17'] = replace(VARIANTS['recommended-v16'], polish_best_first=True)
+#: recommended-v17 that, once a peak is known, also traces a climb end whose infeasible
+#: neighbour beats the best so far, with pairs of dimensions (nineteenth round, chosen on
+#: the tuning half; docs/optimizer.md).
+VARIANTS['recommended'] = replace(VARIANTS['recommended-v17'], climb_trace_blocked_better=True)
 
 
 def swarm_config_digest(variant: str = 'improved', overrides: Optional[Mapping] = None) -> str:
@@ -607,10 +617,14 @@ class Engine:
             self.focus.offer(obj[k], viol[k], self.coords.position_of(indices[k]), indices[k])
             traced = self.peak is not None and self.cfg.climb_trace_patience > 0
             ok = self.local.climb()
-            while ok and traced and self._ranks_for_trace():
+            while ok and traced:
+                worth = self._worth_trace()
+                if worth is None:
+                    break
                 end = self.local.flat_key(self.focus.idx)
                 seen = set(self.counting.evaluated_designs()[0].tolist())
-                ok = self.local.trace(self.cfg.climb_trace_patience, in_plane=True)
+                ok = self.local.trace(self.cfg.climb_trace_patience, in_plane=True,
+                                      pairs=worth == 'blocked-better')
                 # the trace's designs line the boundary of a basin climbed: not seeds
                 self.climbed.update(set(self.counting.evaluated_designs()[0].tolist()) - seen)
                 if not ok:
@@ -630,16 +644,25 @@ class Engine:
                 return False
         return True
 
-    def _ranks_for_trace(self) -> bool:
-        """Whether the focus (a climb's end) is worth a trace: feasible, among the best ends.
+    def _worth_trace(self) -> Optional[str]:
+        """Why the focus (a climb's end) is worth a trace: 'rank', 'blocked-better' or None.
 
-        Among the climb_trace_rank best climb ends so far (0: any); an infeasible focus has
-        no boundary to trace from.
+        'rank': feasible and among the climb_trace_rank best climb ends so far (0: any); a
+        low bump's boundary is not worth the trace.  'blocked-better' (with
+        climb_trace_blocked_better): feasible, not among them, and an evaluated axis
+        neighbour is infeasible and better than the best design so far.  An infeasible
+        focus has no boundary to trace from.
         """
         if self.focus.viol > 0:
-            return False
+            return None
         r = self.cfg.climb_trace_rank
-        return not r or sum(o > self.focus.obj for o in self.climb_end_objectives) < r
+        if not r or sum(o > self.focus.obj for o in self.climb_end_objectives) < r:
+            return 'rank'
+        if not self.cfg.climb_trace_blocked_better or self.best.idx is None:
+            return None
+        if self.local.blocked_above(self.focus.idx, self.best.obj):
+            return 'blocked-better'
+        return None
 
     def _sample(self, n: Optional[int] = None) -> bool:
         """Evaluate n (default initial_sample) Sobol designs; False when the run stops."""
