@@ -22,6 +22,16 @@ def _engine(oracle, variant='recommended', seed=0, **overrides):
     return P.Engine(oracle, cfg, np.random.default_rng(seed), coords)
 
 
+def _run_record(engine):
+    """Solve; return (evaluations at each history step, best objective, keys evaluated).
+
+    Two runs with equal records made the same evaluations in the same steps.
+    """
+    r = engine.solve()
+    return ([h.n_evaluations for h in r.history], r.best_objective,
+            engine.counting.evaluated_designs()[0].tolist())
+
+
 def _grid():
     return np.stack(np.meshgrid(*[np.arange(n) for n in SHAPE], indexing='ij'),
                     -1).reshape(-1, 4)

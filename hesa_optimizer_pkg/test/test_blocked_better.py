@@ -15,7 +15,7 @@ from hesa_optimizer_pkg.core import oracle as orc
 from hesa_optimizer_pkg.core import pso as P
 import numpy as np
 from optimizer_synthetic import hits_at_budget
-from test_basin_climbs import _engine
+from test_basin_climbs import _engine, _run_record
 
 PLAIN = 'recommended-v17'
 
@@ -85,10 +85,8 @@ def test_no_peak_no_climb_trace_so_runs_without_one_are_unchanged():
     runs = {}
     for variant in ('recommended', PLAIN):
         engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), variant, seed=4)
-        r = engine.solve()
+        runs[variant] = _run_record(engine)
         assert engine.peak is None
-        runs[variant] = ([h.n_evaluations for h in r.history], r.best_objective,
-                         engine.counting.evaluated_designs()[0].tolist())
     assert runs['recommended'] == runs[PLAIN]
 
 
@@ -114,8 +112,7 @@ def test_blocked_above_reads_only_the_evaluations_held():
     end = np.array([3, 4, 75, 4])
     assert not engine.local.blocked_above(end, 0.5)
     assert engine.n_unique() == 0          # the check evaluates nothing
-    used = engine.n_unique()
     engine.evaluate(np.array([[4, 4, 75, 4]]))
-    assert engine.n_unique() == used + 1
+    assert engine.n_unique() == 1
     assert engine.local.blocked_above(end, 0.5)
     assert not engine.local.blocked_above(end, 0.7)

@@ -15,7 +15,7 @@ from hesa_optimizer_pkg.core import pso as P
 from hesa_optimizer_pkg.core.errors import RequestError
 from optimizer_synthetic import hits_at_budget
 import pytest
-from test_basin_climbs import _engine
+from test_basin_climbs import _engine, _run_record
 
 TRACED = 'recommended-v15'           # recommended-v14 + the climb trace
 
@@ -85,10 +85,8 @@ def test_no_trace_before_a_peak_so_runs_without_one_are_unchanged():
     for variant in (TRACED, 'recommended-v14'):
         engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), variant, seed=4)
         calls = _traced(engine)
-        r = engine.solve()
+        runs[variant] = _run_record(engine)
         assert engine.peak is None and calls == []
-        runs[variant] = ([h.n_evaluations for h in r.history], r.best_objective,
-                         engine.counting.evaluated_designs()[0].tolist())
     assert runs[TRACED] == runs['recommended-v14']
 
 

@@ -658,9 +658,9 @@ class Engine:
         r = self.cfg.climb_trace_rank
         if not r or sum(o > self.focus.obj for o in self.climb_end_objectives) < r:
             return 'rank'
-        if not self.cfg.climb_trace_blocked_better or self.best.idx is None:
-            return None
-        if self.local.blocked_above(self.focus.idx, self.best.obj):
+        # a feasible focus was evaluated, so the best so far exists
+        if (self.cfg.climb_trace_blocked_better
+                and self.local.blocked_above(self.focus.idx, self.best.obj)):
             return 'blocked-better'
         return None
 
