@@ -98,6 +98,10 @@ HI_PSO_METHODS = {
     # nineteenth round: once a peak is known, a climb end whose infeasible neighbour beats
     # the best so far is traced too, with pairs (recommended = v17 + try-blocked-better)
     'try-blocked-better': ('recommended-v17', {'climb_trace_blocked_better': True}),
+    'recommended-v18': ('recommended-v18', {}),
+    # twentieth round: a climb end whose axis neighbours are all worse, infeasible ones
+    # included, is a peak too (recommended = v18 + try-peak-beside-boundary)
+    'try-peak-beside-boundary': ('recommended-v18', {'peak_beside_boundary': True}),
     # ablations of the improved variant
     'abl-no-trace': ('improved', {'boundary_trace': False}),
     'abl-no-trace-no-ls': ('improved', {'boundary_trace': False, 'local_search': False}),

@@ -98,8 +98,12 @@ CASES = (
     ('best-first-small', 'hi-pso', 'recommended-v17', 250, {'n_particles': 6}),
     # recorded when the trace of a climb end blocked below a better design became part of
     # `recommended` (2026-12-22, nineteenth round)
-    ('blocked-better-budget', 'hi-pso', 'recommended', 400, {}),
-    ('blocked-better-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
+    ('blocked-better-budget', 'hi-pso', 'recommended-v18', 400, {}),
+    ('blocked-better-small', 'hi-pso', 'recommended-v18', 250, {'n_particles': 6}),
+    # recorded when a peak beside the constraint boundary became part of `recommended`
+    # (2026-12-22, twentieth round)
+    ('beside-boundary-budget', 'hi-pso', 'recommended', 400, {}),
+    ('beside-boundary-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
 )
 SEEDS = (0, 1, 7)
 

@@ -18,6 +18,7 @@ from optimizer_synthetic import hits_at_budget
 from test_basin_climbs import _engine, _run_record
 
 PLAIN = 'recommended-v17'
+CHOSEN = 'recommended-v18'           # recommended-v17 + climb_trace_blocked_better
 
 
 def _traces(engine):
@@ -47,7 +48,7 @@ def test_a_blocked_end_below_the_incumbent_is_traced_to_the_optimum():
     """Run seed 5: a 'blocked-better' trace ends the run at the optimum; v17 misses."""
     table = _s47()
     k_opt, _ = table.optimum(0)
-    engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), 'recommended', seed=5)
+    engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), CHOSEN, seed=5)
     calls = _traces(engine)
     engine.solve()
     assert engine.counting.best_key == k_opt
@@ -65,7 +66,7 @@ def test_a_blocked_end_below_the_incumbent_is_traced_to_the_optimum():
 
 def test_the_blocked_better_trace_steps_pairs_of_dimensions():
     table = _s47()
-    engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), 'recommended', seed=5)
+    engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), CHOSEN, seed=5)
     pairs_seen = []
     trace = engine.local.trace
 
@@ -83,17 +84,17 @@ def test_no_peak_no_climb_trace_so_runs_without_one_are_unchanged():
     """An interior-monotone instance has no peak: every evaluation as in v17."""
     table = LS.synthetic_table('interior-monotone', [3])
     runs = {}
-    for variant in ('recommended', PLAIN):
+    for variant in (CHOSEN, PLAIN):
         engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), variant, seed=4)
         runs[variant] = _run_record(engine)
         assert engine.peak is None
-    assert runs['recommended'] == runs[PLAIN]
+    assert runs[CHOSEN] == runs[PLAIN]
 
 
 def test_blocked_better_traces_reach_the_boundary_optimum_more_often():
     """Run seeds 0-29 on s47: measured 20 of 30 against 15, no seed lost (nineteenth round)."""
     table = _s47()
-    new = hits_at_budget(table, 'recommended', seeds=range(30))
+    new = hits_at_budget(table, CHOSEN, seeds=range(30))
     plain = hits_at_budget(table, PLAIN, seeds=range(30))
     assert new >= plain + 3, (new, plain)
 
@@ -101,13 +102,13 @@ def test_blocked_better_traces_reach_the_boundary_optimum_more_often():
 def test_the_option_is_off_by_default_and_in_earlier_variants():
     assert not P.SwarmConfig().climb_trace_blocked_better
     assert [v for v in P.VARIANTS if P.VARIANTS[v].climb_trace_blocked_better] == [
-        'recommended']
+        'recommended-v18', 'recommended']
 
 
 def test_blocked_above_reads_only_the_evaluations_held():
     """An infeasible neighbour counts only once evaluated, and only above the level."""
     table = _s47()
-    engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), 'recommended', seed=5)
+    engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), CHOSEN, seed=5)
     # (3, 4, 75, 4): feasible, 0.282; its neighbour (4, 4, 75, 4) is infeasible, 0.659
     end = np.array([3, 4, 75, 4])
     assert not engine.local.blocked_above(end, 0.5)

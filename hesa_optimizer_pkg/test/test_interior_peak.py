@@ -76,9 +76,10 @@ def test_an_interior_peak_needs_every_neighbour_evaluated_feasible_and_worse():
     _evaluate(engine, [top] + [q for q in _neighbours(top) if _inside(q)])
     edge_off = _engine(oracle, peak_at_box_edge=False)
     assert not edge_off.local.interior_peak(np.array(top))
-    # an infeasible neighbour makes the centre a boundary point
+    # an infeasible neighbour makes the centre a boundary point (unless
+    # peak_beside_boundary, test_peak_beside_boundary.py)
     bounded = _peaked(space, violation_at=_neighbours(CENTRE)[:1])
-    engine = _engine(bounded)
+    engine = _engine(bounded, peak_beside_boundary=False)
     _evaluate(engine, [CENTRE] + _neighbours(CENTRE))
     assert not engine.local.interior_peak(centre)
 
@@ -105,7 +106,8 @@ def test_a_peak_on_the_box_edge_counts_with_peak_at_box_edge():
     _evaluate(engine, [slope] + [q for q in _neighbours(slope) if _inside(q)])
     assert not engine.local.interior_peak(np.array(slope))
     # an infeasible neighbour inside the box makes it a boundary point, as for any peak
-    engine = _engine(_peaked(space, violation_at=inside[:1]), peak_at_box_edge=True)
+    engine = _engine(_peaked(space, violation_at=inside[:1]), peak_at_box_edge=True,
+                     peak_beside_boundary=False)
     _evaluate(engine, [top] + inside)
     assert not engine.local.interior_peak(np.array(top))
 

@@ -73,8 +73,10 @@ VARIANT_STEPS = [
      {'survey_walks_target': False}),
     ('recommended-v17', 'recommended-v16', {'polish_best_first': True},
      {'polish_best_first': False}),
-    ('recommended', 'recommended-v17', {'climb_trace_blocked_better': True},
+    ('recommended-v18', 'recommended-v17', {'climb_trace_blocked_better': True},
      {'climb_trace_blocked_better': False}),
+    ('recommended', 'recommended-v18', {'peak_beside_boundary': True},
+     {'peak_beside_boundary': False}),
 ]
 
 

@@ -770,7 +770,9 @@ class LocalPhases:
         worse.  A climb's last pass evaluates every axis neighbour of where it ends.  With
         ``peak_at_box_edge`` a peak may sit on a face of the box: its neighbours inside the
         box must pass, those outside do not count (a local optimum off the constraint
-        boundary all the same).
+        boundary all the same).  With ``peak_beside_boundary`` a neighbour may be
+        infeasible when it is strictly worse too: the objective tops out at idx whatever
+        the constraint says, so the constraint is not what holds the climb there.
         """
         near, inside = self._axis_neighbours(idx)
         if not inside.all():
@@ -779,7 +781,9 @@ class LocalPhases:
             near = near[inside]
         obj, viol, evaluated = self.engine.counting.lookup(
             np.concatenate([np.asarray(idx, dtype=np.int64)[None, :], near]))
-        if not evaluated.all() or (viol > 0).any():
+        if not evaluated.all() or viol[0] > 0:
+            return False
+        if (viol[1:] > 0).any() and not self.cfg.peak_beside_boundary:
             return False
         return bool((obj[1:] < obj[0]).all())
 

@@ -192,6 +192,10 @@ class SwarmConfig:
     #: an interior peak may sit on a face of the box (its axis neighbours inside the box
     #: evaluated, feasible and worse; those off the box not counted)
     peak_at_box_edge: bool = False
+    #: an interior peak may sit beside the constraint boundary: infeasible axis neighbours
+    #: count when they are worse as well (the objective itself tops out there; the
+    #: constraint did not stop the climb)
+    peak_beside_boundary: bool = False
     #: once a basin climb has ended at an interior peak: evaluate this many scrambled-Sobol
     #: designs (once per run) and climb peak_climbs basin seeds before every later polish
     peak_sample: int = 0
@@ -349,9 +353,14 @@ VARIANTS['recommended-v16'] = replace(VARIANTS['recommended-v15'], survey_walks_
 #: is better (eighteenth round), kept for comparison.
 VARIANTS['recommended-v17'] = replace(VARIANTS['recommended-v16'], polish_best_first=True)
 #: recommended-v17 that, once a peak is known, also traces a climb end whose infeasible
-#: neighbour beats the best so far, with pairs of dimensions (nineteenth round, chosen on
-#: the tuning half; docs/optimizer.md).
-VARIANTS['recommended'] = replace(VARIANTS['recommended-v17'], climb_trace_blocked_better=True)
+#: neighbour beats the best so far, with pairs of dimensions (nineteenth round), kept for
+#: comparison.
+VARIANTS['recommended-v18'] = replace(VARIANTS['recommended-v17'],
+                                      climb_trace_blocked_better=True)
+#: recommended-v18 whose interior-peak check also counts a peak beside the constraint
+#: boundary, its infeasible axis neighbours worse too (twentieth round, chosen on the
+#: tuning half; docs/optimizer.md).
+VARIANTS['recommended'] = replace(VARIANTS['recommended-v18'], peak_beside_boundary=True)
 
 
 def swarm_config_digest(variant: str = 'improved', overrides: Optional[Mapping] = None) -> str:
