@@ -16,6 +16,7 @@ from hesa_optimizer_pkg.core import pso as P
 import numpy as np
 from optimizer_synthetic import hits_at_budget
 from test_basin_climbs import _engine, _run_record
+from test_climb_trace import _multimodal_s47
 
 PLAIN = 'recommended-v17'
 CHOSEN = 'recommended-v18'           # recommended-v17 + climb_trace_blocked_better
@@ -40,13 +41,9 @@ def _traces(engine):
     return calls
 
 
-def _s47():
-    return LS.synthetic_table('multimodal', [47])
-
-
 def test_a_blocked_end_below_the_incumbent_is_traced_to_the_optimum():
     """Run seed 5: a 'blocked-better' trace ends the run at the optimum; v17 misses."""
-    table = _s47()
+    table = _multimodal_s47()
     k_opt, _ = table.optimum(0)
     engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), CHOSEN, seed=5)
     calls = _traces(engine)
@@ -65,7 +62,7 @@ def test_a_blocked_end_below_the_incumbent_is_traced_to_the_optimum():
 
 
 def test_the_blocked_better_trace_steps_pairs_of_dimensions():
-    table = _s47()
+    table = _multimodal_s47()
     engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), CHOSEN, seed=5)
     pairs_seen = []
     trace = engine.local.trace
@@ -93,7 +90,7 @@ def test_no_peak_no_climb_trace_so_runs_without_one_are_unchanged():
 
 def test_blocked_better_traces_reach_the_boundary_optimum_more_often():
     """Run seeds 0-29 on s47: measured 20 of 30 against 15, no seed lost (nineteenth round)."""
-    table = _s47()
+    table = _multimodal_s47()
     new = hits_at_budget(table, CHOSEN, seeds=range(30))
     plain = hits_at_budget(table, PLAIN, seeds=range(30))
     assert new >= plain + 3, (new, plain)
@@ -107,7 +104,7 @@ def test_the_option_is_off_by_default_and_in_earlier_variants():
 
 def test_blocked_above_reads_only_the_evaluations_held():
     """An infeasible neighbour counts only once evaluated, and only above the level."""
-    table = _s47()
+    table = _multimodal_s47()
     engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), CHOSEN, seed=5)
     # (3, 4, 75, 4): feasible, 0.282; its neighbour (4, 4, 75, 4) is infeasible, 0.659
     end = np.array([3, 4, 75, 4])
