@@ -22,6 +22,16 @@ def _engine(oracle, variant='recommended', seed=0, **overrides):
     return P.Engine(oracle, cfg, np.random.default_rng(seed), coords)
 
 
+#: the benchmark's 1 % budget: 826 of the study space's 82,620 designs
+BUDGET = 826
+
+
+def _engine_on(table, variant='recommended', seed=0, column=0, budget=BUDGET, **overrides):
+    """Return an engine on a fresh counting oracle of one column of a landscape table."""
+    return _engine(orc.CountingOracle(table.oracle(column), budget=budget), variant,
+                   seed=seed, **overrides)
+
+
 def _run_record(engine):
     """Solve; return (evaluations at each history step, best objective, keys evaluated).
 

@@ -11,8 +11,7 @@ swarm's best is polished first as before, basin hopping).
 """
 
 from hesa_optimizer_pkg.core import landscapes as LS
-from hesa_optimizer_pkg.core import oracle as orc
-from test_basin_climbs import _engine
+from test_basin_climbs import _engine_on
 
 CHOSEN = 'recommended-v17'           # recommended-v16 + polish_best_first
 
@@ -34,8 +33,7 @@ def _run(variant, seed=5, family='interior-monotone', instance=23, **overrides):
     # syn-interior-monotone s23 (tuning half): run seed 5's probe climbs end above the
     # swarm's best (0.692 against 0.680)
     table = LS.synthetic_table(family, [instance])
-    engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), variant, seed=seed,
-                     **overrides)
+    engine = _engine_on(table, variant, seed=seed, **overrides)
     calls = _polish_calls(engine)
     engine.solve()
     return calls

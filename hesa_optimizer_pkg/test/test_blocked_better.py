@@ -11,11 +11,10 @@ from the end, a corner that single steps pass by); docs/optimizer.md, nineteenth
 """
 
 from hesa_optimizer_pkg.core import landscapes as LS
-from hesa_optimizer_pkg.core import oracle as orc
 from hesa_optimizer_pkg.core import pso as P
 import numpy as np
 from optimizer_synthetic import hits_at_budget
-from test_basin_climbs import _engine, _run_record
+from test_basin_climbs import _engine_on, _run_record
 from test_climb_trace import _multimodal_s47
 
 PLAIN = 'recommended-v17'
@@ -45,7 +44,7 @@ def test_a_blocked_end_below_the_incumbent_is_traced_to_the_optimum():
     """Run seed 5: a 'blocked-better' trace ends the run at the optimum; v17 misses."""
     table = _multimodal_s47()
     k_opt, _ = table.optimum(0)
-    engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), CHOSEN, seed=5)
+    engine = _engine_on(table, CHOSEN, seed=5)
     calls = _traces(engine)
     engine.solve()
     assert engine.counting.best_key == k_opt
@@ -54,7 +53,7 @@ def test_a_blocked_end_below_the_incumbent_is_traced_to_the_optimum():
     for c in blocked:
         # not among the three best ends, feasible, with a better infeasible neighbour
         assert c['ends_above'] >= 3 and c['end'] < c['best'] and c['blocked_better'], c
-    plain = _engine(orc.CountingOracle(table.oracle(0), budget=826), PLAIN, seed=5)
+    plain = _engine_on(table, PLAIN, seed=5)
     plain_calls = _traces(plain)
     plain.solve()
     assert plain.counting.best_key != k_opt
@@ -63,7 +62,7 @@ def test_a_blocked_end_below_the_incumbent_is_traced_to_the_optimum():
 
 def test_the_blocked_better_trace_steps_pairs_of_dimensions():
     table = _multimodal_s47()
-    engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), CHOSEN, seed=5)
+    engine = _engine_on(table, CHOSEN, seed=5)
     pairs_seen = []
     trace = engine.local.trace
 
@@ -82,7 +81,7 @@ def test_no_peak_no_climb_trace_so_runs_without_one_are_unchanged():
     table = LS.synthetic_table('interior-monotone', [3])
     runs = {}
     for variant in (CHOSEN, PLAIN):
-        engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), variant, seed=4)
+        engine = _engine_on(table, variant, seed=4)
         runs[variant] = _run_record(engine)
         assert engine.peak is None
     assert runs[CHOSEN] == runs[PLAIN]
@@ -105,7 +104,7 @@ def test_the_option_is_off_by_default_and_in_earlier_variants():
 def test_blocked_above_reads_only_the_evaluations_held():
     """An infeasible neighbour counts only once evaluated, and only above the level."""
     table = _multimodal_s47()
-    engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), CHOSEN, seed=5)
+    engine = _engine_on(table, CHOSEN, seed=5)
     # (3, 4, 75, 4): feasible, 0.282; its neighbour (4, 4, 75, 4) is infeasible, 0.659
     end = np.array([3, 4, 75, 4])
     assert not engine.local.blocked_above(end, 0.5)

@@ -10,12 +10,11 @@ among the three best climb ends so far (``climb_trace_patience=1``,
 """
 
 from hesa_optimizer_pkg.core import landscapes as LS
-from hesa_optimizer_pkg.core import oracle as orc
 from hesa_optimizer_pkg.core import pso as P
 from hesa_optimizer_pkg.core.errors import RequestError
 from optimizer_synthetic import hits_at_budget
 import pytest
-from test_basin_climbs import _engine, _run_record
+from test_basin_climbs import _engine_on, _run_record
 
 TRACED = 'recommended-v15'           # recommended-v14 + the climb trace
 
@@ -53,13 +52,13 @@ def test_a_climb_end_on_the_boundary_is_traced_up_to_the_bump_optimum():
     """Run seed 6: a trace takes a climb end 1.4e-2 below the optimum to it; v14 misses."""
     table = _multimodal_s47()
     k_opt, opt = table.optimum(0)
-    engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), TRACED, seed=6)
+    engine = _engine_on(table, TRACED, seed=6)
     calls = _traced(engine)
     engine.solve()
     assert engine.counting.best_key == k_opt
     assert calls and all(c['peak'] is not None and c['patience'] == 1 for c in calls)
     assert any(c['end'] == opt and c['start'] < opt - 1e-2 for c in calls), calls
-    plain = _engine(orc.CountingOracle(table.oracle(0), budget=826), 'recommended-v14', seed=6)
+    plain = _engine_on(table, 'recommended-v14', seed=6)
     plain.solve()
     assert plain.counting.best_key != k_opt
     # the trace's designs line a climbed basin's boundary: never climbed from as seeds
@@ -69,8 +68,7 @@ def test_a_climb_end_on_the_boundary_is_traced_up_to_the_bump_optimum():
 def test_only_climb_ends_among_the_best_few_are_traced():
     table = _multimodal_s47()
     for rank in (1, 3):
-        engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), TRACED, seed=6,
-                         climb_trace_rank=rank)
+        engine = _engine_on(table, TRACED, seed=6, climb_trace_rank=rank)
         calls = _traced(engine)
         engine.solve()
         assert calls
@@ -83,7 +81,7 @@ def test_no_trace_before_a_peak_so_runs_without_one_are_unchanged():
     table = LS.synthetic_table('interior-monotone', [3])
     runs = {}
     for variant in (TRACED, 'recommended-v14'):
-        engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), variant, seed=4)
+        engine = _engine_on(table, variant, seed=4)
         calls = _traced(engine)
         runs[variant] = _run_record(engine)
         assert engine.peak is None and calls == []

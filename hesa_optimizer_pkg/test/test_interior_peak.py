@@ -17,7 +17,7 @@ from hesa_optimizer_pkg.core.errors import RequestError
 import numpy as np
 from optimizer_synthetic import hits_at_budget
 import pytest
-from test_basin_climbs import _engine, _two_bumps
+from test_basin_climbs import _engine, _engine_on, _two_bumps
 from test_slice_walk import _space, SHAPE
 
 PEAK = {'peak_probe_climbs': 3, 'peak_sample': 128, 'peak_climbs': 16}
@@ -190,7 +190,7 @@ def test_a_climb_that_ends_on_the_box_edge_starts_the_sample_before_the_polish()
     table = LS.synthetic_table('multimodal', [46])
     phases = {}
     for variant in ('recommended-v14', 'recommended-v13'):
-        engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), variant, seed=2)
+        engine = _engine_on(table, variant, seed=2)
         phases[variant] = _phases(engine.solve())
         if variant == 'recommended-v14':
             peak = table.space.unflat([engine.peak])[0]
@@ -240,8 +240,7 @@ def test_no_slice_survey_runs_once_a_peak_is_seen_with_peak_skips_survey():
     for skip in (True, False):
         # the sixteenth round's variant (recommended-v14): with the climb trace
         # (recommended-v15 and later) this run reaches no survey even without the option
-        engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), 'recommended-v14',
-                         seed=1, peak_skips_survey=skip)
+        engine = _engine_on(table, 'recommended-v14', seed=1, peak_skips_survey=skip)
         calls = _surveys(engine)
         engine.solve()
         assert engine.peak is not None

@@ -15,7 +15,7 @@ from hesa_optimizer_pkg.core import oracle as orc
 from hesa_optimizer_pkg.core import pso as P
 import numpy as np
 from optimizer_synthetic import hits_at_budget
-from test_basin_climbs import _engine, _run_record, _two_bumps
+from test_basin_climbs import _engine, _engine_on, _run_record, _two_bumps
 from test_interior_peak import _evaluate, _neighbours, CENTRE
 from test_slice_walk import _space
 
@@ -68,7 +68,7 @@ def test_s46_seed_0_finds_the_peak_beside_the_boundary_and_the_optimum():
     k_opt, _ = table.optimum(0)
     runs = {}
     for variant in ('recommended', PLAIN):
-        engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), variant, seed=0)
+        engine = _engine_on(table, variant, seed=0)
         engine.solve()
         runs[variant] = engine
     new, plain = runs['recommended'], runs[PLAIN]
@@ -94,7 +94,7 @@ def test_runs_without_such_a_peak_are_unchanged():
     table = LS.synthetic_table('interior-monotone', [3])
     runs = {}
     for variant in ('recommended', PLAIN):
-        engine = _engine(orc.CountingOracle(table.oracle(0), budget=826), variant, seed=4)
+        engine = _engine_on(table, variant, seed=4)
         runs[variant] = _run_record(engine)
         assert engine.peak is None
     assert runs['recommended'] == runs[PLAIN]
