@@ -266,13 +266,18 @@ def run_to_budget(method, oracle, seed):
     return restarts - 1
 
 
+def run_seed(column, trial):
+    """Seed of one run: trial ``trial`` of a landscape's column ``column`` (0-based)."""
+    return 1_000_003 * column + trial
+
+
 def task(args):
     """Run one trial; return one record per budget."""
     method, spec, m, trial, budgets_n = args
     table = landscape_table(spec)
     k_opt, opt = table.optimum(m)
     oracle = orc.CountingOracle(table.oracle(m), budget=max(budgets_n))
-    seed = 1_000_003 * m + trial
+    seed = run_seed(m, trial)
     t0 = time.perf_counter()
     restarts = run_to_budget(method, oracle, seed)
     seconds = time.perf_counter() - t0

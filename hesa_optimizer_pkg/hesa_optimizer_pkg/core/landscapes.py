@@ -75,6 +75,39 @@ class LandscapeTable:
         k = argbest(self.objective[:, m], self.violation[:, m])
         return k, float(self.objective[k, m])
 
+    def ascent_ends(self, m: int) -> np.ndarray:
+        """Where a steepest ascent over axis neighbours ends from each design of column m.
+
+        Flat index of the end for every feasible valid design (-1 for the others): each
+        step moves to the best feasible axis neighbour (one candidate step along one
+        variable) that is strictly better, until none is.  The designs whose end is the
+        optimum form the optimum's *ascent basin*, what a climb that follows the slope
+        reaches it from (a landscape's property, not a method's; docs/optimizer.md,
+        twenty-first round).
+        """
+        shape = self.space.shape
+        objective = self.objective[:, m].astype(float)
+        feasible = (self.violation[:, m] <= 0) & self.valid[:, m]
+        level = np.where(feasible, objective, -np.inf)
+        grid = self.space.grid_indices()
+        nxt, nxt_level = np.arange(level.size), level.copy()
+        for j in range(len(shape)):
+            for step in (1, -1):
+                near = grid.copy()
+                near[:, j] += step
+                inside = (near[:, j] >= 0) & (near[:, j] < shape[j])
+                flat = np.zeros(level.size, dtype=np.int64)
+                flat[inside] = np.ravel_multi_index(tuple(near[inside].T), shape)
+                up = inside & feasible & (level[flat] > nxt_level)
+                nxt[up], nxt_level[up] = flat[up], level[flat][up]
+        end = nxt
+        while True:                  # pointer jumping: every path rises, so it ends
+            further = end[end]
+            if np.array_equal(further, end):
+                break
+            end = further
+        return np.where(feasible, end, -1)
+
     def second_best_gap(self, m: int) -> float:
         """Objective gap between the optimum and the best feasible design below it."""
         k, best = self.optimum(m)

@@ -426,6 +426,7 @@ class Engine:
         self.local = LocalPhases(self)
         self.climbed = set()          # flat keys of basin seeds climbed and where they ended
         self.climb_end_objectives = []    # objective of each feasible basin climb's end
+        self.climb_log = []           # (seed, end, finished) of every basin climb, in order
         self.peak = None              # flat key of the first interior peak a climb ended at
         self.peak_sampled = False
 
@@ -644,6 +645,7 @@ class Engine:
                     ok = self.local.climb()
             end = self.local.flat_key(self.focus.idx)
             self.climbed.add(end)
+            self.climb_log.append((int(flat[k]), end, bool(ok)))
             if ok and self.focus.viol <= 0:
                 self.climb_end_objectives.append(float(self.focus.obj))
             if ok and self.peak is None and self.local.interior_peak(self.focus.idx):
