@@ -470,9 +470,9 @@ def main(argv=None):
         rows = summarize(records, budgets_n, methods)
         print_table(rows, meta['space_size'])
         if args.output:
-            _write(args.output, {'meta': meta, 'summary': rows,
-                                 'anytime': anytime_curves(records, methods),
-                                 'records': records})
+            write_results(args.output, {'meta': meta, 'summary': rows,
+                                        'anytime': anytime_curves(records, methods),
+                                        'records': records})
         return 0
 
     methods = list(ALIASES.get(args.methods, args.methods.split(',')))
@@ -534,13 +534,15 @@ def main(argv=None):
     print('\nwall %.0f s; mean seconds per run: %s' % (
         meta['wall_s'], {k: round(v, 3) for k, v in meta['seconds_per_run'].items()}))
     if args.output:
-        _write(args.output, {'meta': meta, 'summary': rows,
-                             'anytime': anytime_curves(records, methods), 'records': records})
+        write_results(args.output, {'meta': meta, 'summary': rows,
+                                    'anytime': anytime_curves(records, methods),
+                                    'records': records})
         print('results written to', args.output)
     return 0
 
 
-def _write(path, data):
+def write_results(path, data):
+    """Write data as JSON to path whole or not at all (temp file + rename)."""
     d = os.path.dirname(os.path.abspath(path))
     os.makedirs(d, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix='.bench.', suffix='.tmp', dir=d)

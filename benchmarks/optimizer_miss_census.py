@@ -22,9 +22,6 @@ twenty-first round).
 
 import argparse
 import collections
-import json
-import os
-from pathlib import Path
 import sys
 
 from hesa_optimizer_pkg.core import landscapes as LS
@@ -32,7 +29,7 @@ from hesa_optimizer_pkg.core import operators as ops
 from hesa_optimizer_pkg.core import oracle as orc
 from hesa_optimizer_pkg.core import pso as P
 import numpy as np
-from optimizer_benchmark import run_seed      # the benchmark's seed of each run
+from optimizer_benchmark import run_seed, write_results     # the benchmark's seeds, writer
 
 CLASSES = ('climbed-left', 'seen-not-climbed', 'never-seen', 'stopped-early')
 
@@ -113,12 +110,9 @@ def main(argv=None):
     print('%s: %d runs, %d hits, %d misses: %s' % (
         args.variant, len(records), counts['hit'], misses,
         ', '.join('%s %d' % (c, counts[c]) for c in CLASSES)))
-    if args.output:                              # written whole or not at all
-        out = Path(args.output)
-        tmp = out.with_name(out.name + '.tmp')
-        tmp.write_text(json.dumps({'variant': args.variant, 'budget': args.budget,
-                                   'records': records}, indent=1))
-        os.replace(tmp, out)
+    if args.output:
+        write_results(args.output, {'variant': args.variant, 'budget': args.budget,
+                                    'records': records})
     return 0
 
 

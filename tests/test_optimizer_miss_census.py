@@ -3,6 +3,7 @@
 import importlib.util
 import json
 from pathlib import Path
+import sys
 
 from hesa_optimizer_pkg.core import landscapes as LS
 import pytest
@@ -12,7 +13,6 @@ ROOT = Path(__file__).resolve().parents[1]
 
 @pytest.fixture(scope='module')
 def census():
-    import sys
     sys.path.insert(0, str(ROOT / 'benchmarks'))       # the script imports its sibling
     try:
         spec = importlib.util.spec_from_file_location(

@@ -98,8 +98,9 @@ class LandscapeTable:
                 inside = (near[:, j] >= 0) & (near[:, j] < shape[j])
                 flat = np.zeros(level.size, dtype=np.int64)
                 flat[inside] = np.ravel_multi_index(tuple(near[inside].T), shape)
-                up = inside & feasible & (level[flat] > nxt_level)
-                nxt[up], nxt_level[up] = flat[up], level[flat][up]
+                there = level[flat]
+                up = inside & feasible & (there > nxt_level)
+                nxt[up], nxt_level[up] = flat[up], there[up]
         end = nxt
         while True:                  # pointer jumping: every path rises, so it ends
             further = end[end]
