@@ -25,10 +25,8 @@ import collections
 import sys
 
 from hesa_optimizer_pkg.core import landscapes as LS
-from hesa_optimizer_pkg.core import operators as ops
 from hesa_optimizer_pkg.core import oracle as orc
 from hesa_optimizer_pkg.core import pso as P
-import numpy as np
 from optimizer_benchmark import run_seed, write_results     # the benchmark's seeds, writer
 
 CLASSES = ('climbed-left', 'seen-not-climbed', 'never-seen', 'stopped-early')
@@ -42,10 +40,7 @@ def census_run(table, m, variant, seed, budget, ends=None):
     ends = table.ascent_ends(m) if ends is None else ends
     k_opt, opt = table.optimum(m)
     oracle = orc.CountingOracle(table.oracle(m), budget=budget)
-    cfg = P.resolve_config(variant)
-    coords = ops.coordinates_for(oracle.space, cfg.coordinates, cfg.snap_positions)
-    engine = P.Engine(oracle, cfg, np.random.default_rng(seed), coords, variant=variant,
-                      seed=seed)
+    engine = P.hi_pso_engine(oracle, variant=variant, seed=seed)
     engine.solve()
     best = oracle.best_key
     hit = bool(best is not None and table.violation[best, m] <= 0

@@ -97,7 +97,7 @@ class LandscapeTable:
                 near[:, j] += step
                 inside = (near[:, j] >= 0) & (near[:, j] < shape[j])
                 flat = np.zeros(level.size, dtype=np.int64)
-                flat[inside] = np.ravel_multi_index(tuple(near[inside].T), shape)
+                flat[inside] = self.space.flat(near[inside])
                 there = level[flat]
                 up = inside & feasible & (there > nxt_level)
                 nxt[up], nxt_level[up] = flat[up], there[up]

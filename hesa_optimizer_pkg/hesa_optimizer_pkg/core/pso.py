@@ -739,6 +739,26 @@ def _n_iterations(cfg: SwarmConfig, budget, overrides) -> Optional[int]:
     return cfg.n_iterations
 
 
+def hi_pso_engine(oracle: CountingOracle, *, variant: str = 'improved',
+                  config: Optional[SwarmConfig] = None,
+                  rng: Optional[np.random.Generator] = None, seed: Optional[int] = None,
+                  progress: Optional[ProgressFn] = None, objective: Optional[str] = None,
+                  **overrides) -> Engine:
+    """Return the :class:`Engine` that :func:`hi_pso` solves (same arguments), not yet run.
+
+    For callers that read the engine's state after the run (``climb_log``, ``peak``:
+    ``benchmarks/optimizer_miss_census.py``).
+    """
+    if not isinstance(oracle, CountingOracle):
+        oracle = CountingOracle(oracle)
+    cfg = resolve_config(variant, config, **overrides)
+    coords = ops.coordinates_for(oracle.space, cfg.coordinates, cfg.snap_positions)
+    return Engine(oracle, cfg, make_rng(rng, seed), coords, progress=progress,
+                  max_iterations=_n_iterations(cfg, oracle.budget, overrides),
+                  method='hi-pso', variant=variant if config is None else 'custom',
+                  seed=seed, objective=objective)
+
+
 def hi_pso(oracle: CountingOracle, *, variant: str = 'improved',
            config: Optional[SwarmConfig] = None, rng: Optional[np.random.Generator] = None,
            seed: Optional[int] = None, progress: Optional[ProgressFn] = None,
@@ -753,14 +773,8 @@ def hi_pso(oracle: CountingOracle, *, variant: str = 'improved',
     (for the result).  Raises :class:`~.errors.Cancelled` (with the best result so far)
     when ``progress`` returns ``False``.
     """
-    if not isinstance(oracle, CountingOracle):
-        oracle = CountingOracle(oracle)
-    cfg = resolve_config(variant, config, **overrides)
-    coords = ops.coordinates_for(oracle.space, cfg.coordinates, cfg.snap_positions)
-    return Engine(oracle, cfg, make_rng(rng, seed), coords, progress=progress,
-                  max_iterations=_n_iterations(cfg, oracle.budget, overrides),
-                  method='hi-pso', variant=variant if config is None else 'custom',
-                  seed=seed, objective=objective).solve()
+    return hi_pso_engine(oracle, variant=variant, config=config, rng=rng, seed=seed,
+                         progress=progress, objective=objective, **overrides).solve()
 
 
 def conventional_pso(oracle, *, variant: str = 'study', config: Optional[SwarmConfig] = None,
