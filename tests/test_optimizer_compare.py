@@ -105,5 +105,9 @@ def test_it_reads_what_the_benchmark_writes(cmp, tmp_path, capsys):
                                    for (m, c, t) in hit if m == 'random')
     capsys.readouterr()
     assert cmp.main([str(out), '--columns']) == 0
-    printed = capsys.readouterr().out
-    assert 'recommended' in printed and 'random' in printed and 'p' in printed
+    line = next(ln for ln in capsys.readouterr().out.splitlines() if ln.startswith('random'))
+    fields = line.split()
+    assert fields[1:7] == [str(v) for v in (rnd['budget'], rnd['runs'], rnd['hits'],
+                                            rnd['base_hits'], rnd['base_only'],
+                                            rnd['method_only'])]
+    assert float(fields[7]) == pytest.approx(rnd['p'], abs=5e-4)
