@@ -102,6 +102,10 @@ HI_PSO_METHODS = {
     # twentieth round: a climb end whose axis neighbours are all worse, infeasible ones
     # included, is a peak too (recommended = v18 + try-peak-beside-boundary)
     'try-peak-beside-boundary': ('recommended-v18', {'peak_beside_boundary': True}),
+    'recommended-v19': ('recommended-v19', {}),
+    # twenty-fourth round: climbs from the best predictions of a thin-plate-spline surrogate
+    # of every evaluation, Gauss-Southwell (recommended = v19 + try-surrogate-picks)
+    'try-surrogate-picks': ('recommended-v19', {'surrogate_picks': 4}),
     # ablations of the improved variant
     'abl-no-trace': ('improved', {'boundary_trace': False}),
     'abl-no-trace-no-ls': ('improved', {'boundary_trace': False, 'local_search': False}),

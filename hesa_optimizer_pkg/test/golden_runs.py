@@ -102,8 +102,12 @@ CASES = (
     ('blocked-better-small', 'hi-pso', 'recommended-v18', 250, {'n_particles': 6}),
     # recorded when a peak beside the constraint boundary became part of `recommended`
     # (2026-12-22, twentieth round)
-    ('beside-boundary-budget', 'hi-pso', 'recommended', 400, {}),
-    ('beside-boundary-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
+    ('beside-boundary-budget', 'hi-pso', 'recommended-v19', 400, {}),
+    ('beside-boundary-small', 'hi-pso', 'recommended-v19', 250, {'n_particles': 6}),
+    # recorded when climbs from surrogate picks became part of `recommended` (2026-12-23,
+    # twenty-fourth round)
+    ('surrogate-budget', 'hi-pso', 'recommended', 400, {}),
+    ('surrogate-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
 )
 SEEDS = (0, 1, 7)
 

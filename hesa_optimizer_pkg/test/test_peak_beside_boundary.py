@@ -20,6 +20,7 @@ from test_interior_peak import _evaluate, _neighbours, CENTRE
 from test_slice_walk import _space
 
 PLAIN = 'recommended-v18'
+CHOSEN = 'recommended-v19'         # recommended-v18 + peak_beside_boundary
 
 
 def _centre_top(space, infeasible=(), better=()):
@@ -67,11 +68,11 @@ def test_s46_seed_0_finds_the_peak_beside_the_boundary_and_the_optimum():
     table = LS.synthetic_table('multimodal', [46])
     k_opt, _ = table.optimum(0)
     runs = {}
-    for variant in ('recommended', PLAIN):
+    for variant in (CHOSEN, PLAIN):
         engine = _engine_on(table, variant, seed=0)
         engine.solve()
         runs[variant] = engine
-    new, plain = runs['recommended'], runs[PLAIN]
+    new, plain = runs[CHOSEN], runs[PLAIN]
     assert plain.peak is None and plain.counting.best_key != k_opt
     assert new.peak is not None and new.counting.best_key == k_opt
     peak = table.space.unflat(np.array([new.peak]))[0]
@@ -84,7 +85,7 @@ def test_s46_seed_0_finds_the_peak_beside_the_boundary_and_the_optimum():
 def test_peaks_beside_the_boundary_reach_the_optimum_more_often():
     """Run seeds 0-29 on s46: measured 30 of 30 against 26 (twentieth round)."""
     table = LS.synthetic_table('multimodal', [46])
-    new = hits_at_budget(table, 'recommended', seeds=range(30))
+    new = hits_at_budget(table, CHOSEN, seeds=range(30))
     plain = hits_at_budget(table, PLAIN, seeds=range(30))
     assert new >= plain + 3, (new, plain)
 
@@ -93,13 +94,14 @@ def test_runs_without_such_a_peak_are_unchanged():
     """An interior-monotone instance: no peak either way, every evaluation as in v18."""
     table = LS.synthetic_table('interior-monotone', [3])
     runs = {}
-    for variant in ('recommended', PLAIN):
+    for variant in (CHOSEN, PLAIN):
         engine = _engine_on(table, variant, seed=4)
         runs[variant] = _run_record(engine)
         assert engine.peak is None
-    assert runs['recommended'] == runs[PLAIN]
+    assert runs[CHOSEN] == runs[PLAIN]
 
 
 def test_the_option_is_off_by_default_and_in_earlier_variants():
     assert not P.SwarmConfig().peak_beside_boundary
-    assert [v for v in P.VARIANTS if P.VARIANTS[v].peak_beside_boundary] == ['recommended']
+    assert [v for v in P.VARIANTS if P.VARIANTS[v].peak_beside_boundary] == [
+        CHOSEN, 'recommended']

@@ -75,8 +75,9 @@ VARIANT_STEPS = [
      {'polish_best_first': False}),
     ('recommended-v18', 'recommended-v17', {'climb_trace_blocked_better': True},
      {'climb_trace_blocked_better': False}),
-    ('recommended', 'recommended-v18', {'peak_beside_boundary': True},
+    ('recommended-v19', 'recommended-v18', {'peak_beside_boundary': True},
      {'peak_beside_boundary': False}),
+    ('recommended', 'recommended-v19', {'surrogate_picks': 4}, {'surrogate_picks': 0}),
 ]
 
 

@@ -16,7 +16,7 @@ from typing import Callable, Optional, Tuple
 
 import numpy as np
 
-from .compare import better
+from .compare import argbest, better
 from .results import StopReason
 
 __all__ = ['boundary_search', 'bisect_boundary', 'LocalPhases']
@@ -743,13 +743,15 @@ class LocalPhases:
                     best = t
         return True, best, seen[best][1] <= 0
 
-    def climb(self) -> bool:
+    def climb(self, steepest_axis: bool = False) -> bool:
         """Line climbs along every axis from the target until a whole pass stays put.
 
         The cheap way up a smooth bump (gallop and ternary search per axis, a few
         evaluations per axis); used from basin seeds (``basin_climbs``).  False when the
-        run must stop.
+        run must stop.  ``steepest_axis``: :meth:`climb_steepest_axis` instead.
         """
+        if steepest_axis:
+            return self.climb_steepest_axis()
         eng = self.engine
         while eng.target.idx is not None:
             before = self.flat_key(eng.target.idx)
@@ -761,6 +763,36 @@ class LocalPhases:
                     return False
             if self.flat_key(eng.target.idx) == before:
                 return True
+        return True
+
+    def climb_steepest_axis(self) -> bool:
+        """Gauss-Southwell climb: line-climb the axis of the best axis neighbour, again.
+
+        Each step evaluates the target's axis neighbours and line-climbs the axis of the
+        best one; it stops when no neighbour is better.
+        About 1.5 times the evaluations of :meth:`climb`, whose fixed axis order can carry
+        a seed on the optimum's bump over to a neighbouring one; from the same seeds this
+        climb reaches the optimum more than twice as often (docs/optimizer.md, twenty-third
+        round).  Used from surrogate picks.  False when the run must stop.
+        """
+        eng = self.engine
+        while eng.target.idx is not None:
+            center = np.array(eng.target.idx, dtype=np.int64)
+            near, inside = self._axis_neighbours(center)
+            cand = near[inside]
+            obj, viol, _, evaluated = eng.evaluate(cand)
+            if not evaluated.all():
+                eng.tick('climb', self.space.values(cand))
+                return False
+            k = argbest(obj, viol)
+            if not better(obj[k], viol[k], eng.target.obj, eng.target.viol):
+                return eng.tick('climb', self.space.values(cand))
+            i = int(np.flatnonzero(cand[k] != center)[0])
+            ok, _, _ = self._line_climb(center, i)
+            if not eng.tick('climb', self.space.values(eng.target.idx[None, :])):
+                return False
+            if not ok:
+                return False
         return True
 
     def interior_peak(self, idx) -> bool:

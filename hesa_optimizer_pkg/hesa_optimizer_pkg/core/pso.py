@@ -39,6 +39,7 @@ import json
 from typing import Callable, Dict, List, Mapping, Optional
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from . import operators as ops
 from .compare import argbest, sort_order
@@ -47,6 +48,7 @@ from .local import LocalPhases
 from .oracle import (ContinuousCountingOracle, ContinuousCycleOracle, CountingOracle,
                      CycleOracle)
 from .results import IterationRecord, OptimizationResult, StopReason
+from .surrogate import MIN_FIT_POINTS, surrogate_picks
 from .twin import OBJECTIVES, resolve_cycle, TwinEvaluator
 
 ProgressFn = Callable[[int, int, float], Optional[bool]]
@@ -177,6 +179,17 @@ class SwarmConfig:
     #: basin seeds are looked for among this many best evaluated feasible designs (a bump
     #: the swarm touched only on its lower slope ranks below the other bumps' designs)
     basin_pool: int = 200
+    #: once per restart, before the basin climbs: fit a thin-plate-spline surrogate to every
+    #: evaluation, evaluate up to this many *surrogate picks* among surrogate_candidates
+    #: random unevaluated designs (each predicted to beat every evaluated design within
+    #: basin_radius, :func:`.surrogate.surrogate_picks`) and climb (Gauss-Southwell) from
+    #: those that turn out to be basin seeds: a small bump the swarm touched only on its
+    #: slope, beside a better design of another bump, is never a nearest-better seed
+    surrogate_picks: int = 0
+    surrogate_candidates: int = 4096
+    #: the surrogate is fitted to at most this many evaluations (the best), bounding its
+    #: cost (cubic in the points) whatever the budget
+    surrogate_fit_max: int = 1024
     #: of the basin_climbs before each restart, climb this many before the polish: a
     #: polish (trace, slice walk and survey) on one bump's boundary can spend the budget
     #: before the other bumps' seeds are climbed
@@ -250,6 +263,11 @@ class SwarmConfig:
                                'climb_trace_rank must be zero or positive')
         if self.basin_climbs < 0:
             raise RequestError('basin_climbs must be zero or positive')
+        if self.surrogate_picks < 0:
+            raise RequestError('surrogate_picks must be zero (off) or positive')
+        if self.surrogate_candidates < 1 or self.surrogate_fit_max < MIN_FIT_POINTS:
+            raise RequestError('surrogate_candidates must be positive and surrogate_fit_max '
+                               'at least %d' % MIN_FIT_POINTS)
         if self.swarm_max_iterations is not None and self.swarm_max_iterations < 1:
             raise RequestError('swarm_max_iterations must be positive (or None: no cap)')
         if self.basin_pool < 1:
@@ -358,9 +376,13 @@ VARIANTS['recommended-v17'] = replace(VARIANTS['recommended-v16'], polish_best_f
 VARIANTS['recommended-v18'] = replace(VARIANTS['recommended-v17'],
                                       climb_trace_blocked_better=True)
 #: recommended-v18 whose interior-peak check also counts a peak beside the constraint
-#: boundary, its infeasible axis neighbours worse too (twentieth round, chosen on the
-#: tuning half; docs/optimizer.md).
-VARIANTS['recommended'] = replace(VARIANTS['recommended-v18'], peak_beside_boundary=True)
+#: boundary, its infeasible axis neighbours worse too (twentieth round), kept for
+#: comparison.
+VARIANTS['recommended-v19'] = replace(VARIANTS['recommended-v18'], peak_beside_boundary=True)
+#: recommended-v19 that climbs from up to four surrogate picks once per restart, with
+#: Gauss-Southwell climbs (twenty-fourth round, chosen on the tuning half;
+#: docs/optimizer.md).
+VARIANTS['recommended'] = replace(VARIANTS['recommended-v19'], surrogate_picks=4)
 
 
 def swarm_config_digest(variant: str = 'improved', overrides: Optional[Mapping] = None) -> str:
@@ -428,6 +450,9 @@ class Engine:
         self.climb_end_objectives = []    # objective of each feasible basin climb's end
         self.climb_log = []           # (seed, end, finished) of every basin climb, in order
         self.peak = None              # flat key of the first interior peak a climb ended at
+        self.surrogate_restart = -1   # the restart whose basin climbs asked the surrogate
+        #: (pick's flat key, predicted, evaluated objective, climbed, climb's end or None)
+        self.surrogate_log = []
         self.peak_sampled = False
 
     # --- the surface the local phases use --------------------------------
@@ -606,8 +631,14 @@ class Engine:
 
         False when the run stops.  Seeds are found again after every climb: a climb's
         evaluations can show that the next seed sits on the slope of a basin already
-        climbed.  ``until_peak``: stop once a climb has ended at an interior peak.
+        climbed.  ``until_peak``: stop once a climb has ended at an interior peak.  With
+        surrogate_picks, the first call of each restart climbs the surrogate's picks first.
         """
+        if (self.cfg.surrogate_picks and self.coords.discrete
+                and self.surrogate_restart != self.n_restarts):
+            self.surrogate_restart = self.n_restarts
+            if not self._climb_surrogate_picks():
+                return False
         for _ in range(self.cfg.basin_climbs if n is None else n):
             if until_peak and self.peak is not None:
                 return True
@@ -623,36 +654,89 @@ class Engine:
                 return True
             k = seeds[0]
             self.climbed.add(int(flat[k]))
-            self.focus = ops.Best(self.space.dim)
-            self.focus.offer(obj[k], viol[k], self.coords.position_of(indices[k]), indices[k])
-            traced = self.peak is not None and self.cfg.climb_trace_patience > 0
-            ok = self.local.climb()
-            while ok and traced:
-                worth = self._worth_trace()
-                if worth is None:
-                    break
-                end = self.local.flat_key(self.focus.idx)
-                seen = set(self.counting.evaluated_designs()[0].tolist())
-                ok = self.local.trace(self.cfg.climb_trace_patience, in_plane=True,
-                                      pairs=worth == 'blocked-better')
-                # the trace's designs line the boundary of a basin climbed: not seeds
-                self.climbed.update(set(self.counting.evaluated_designs()[0].tolist()) - seen)
-                if not ok:
-                    self.stop_reason = self.stop_reason or StopReason.BUDGET_EXHAUSTED
-                elif self.local.flat_key(self.focus.idx) == end:
-                    break
-                else:
-                    ok = self.local.climb()
-            end = self.local.flat_key(self.focus.idx)
-            self.climbed.add(end)
+            ok, end = self._climb_from(obj[k], viol[k], indices[k])
             self.climb_log.append((int(flat[k]), end, bool(ok)))
-            if ok and self.focus.viol <= 0:
-                self.climb_end_objectives.append(float(self.focus.obj))
-            if ok and self.peak is None and self.local.interior_peak(self.focus.idx):
-                self.peak = end
-            self.focus = None
             if not ok:
                 return False
+        return True
+
+    def _climb_from(self, obj, viol, idx, steepest_axis: bool = False):
+        """One basin climb (and its traces) from a seed: (ok, the end's flat index).
+
+        ``steepest_axis``: Gauss-Southwell climbs (:meth:`.local.LocalPhases.climb`).
+        """
+        self.focus = ops.Best(self.space.dim)
+        self.focus.offer(obj, viol, self.coords.position_of(idx), idx)
+        traced = self.peak is not None and self.cfg.climb_trace_patience > 0
+        ok = self.local.climb(steepest_axis)
+        while ok and traced:
+            worth = self._worth_trace()
+            if worth is None:
+                break
+            end = self.local.flat_key(self.focus.idx)
+            seen = set(self.counting.evaluated_designs()[0].tolist())
+            ok = self.local.trace(self.cfg.climb_trace_patience, in_plane=True,
+                                  pairs=worth == 'blocked-better')
+            # the trace's designs line the boundary of a basin climbed: not seeds
+            self.climbed.update(set(self.counting.evaluated_designs()[0].tolist()) - seen)
+            if not ok:
+                self.stop_reason = self.stop_reason or StopReason.BUDGET_EXHAUSTED
+            elif self.local.flat_key(self.focus.idx) == end:
+                break
+            else:
+                ok = self.local.climb(steepest_axis)
+        end = self.local.flat_key(self.focus.idx)
+        self.climbed.add(end)
+        if ok and self.focus.viol <= 0:
+            self.climb_end_objectives.append(float(self.focus.obj))
+        if ok and self.peak is None and self.local.interior_peak(self.focus.idx):
+            self.peak = end
+        self.focus = None
+        return ok, end
+
+    def _climb_surrogate_picks(self) -> bool:
+        """Evaluate the surrogate's picks; climb from each that is a basin seed.
+
+        A pick is climbed when it is feasible and no evaluated feasible design within
+        basin_radius beats it (the model was right: a bump's upper slope no climb has
+        reached).  The candidates are drawn from a generator of their own, keyed by the
+        run's seed and evaluation count, so the swarm's random stream is left as it was.
+        False when the run stops.
+        """
+        flat, obj, viol = self.counting.evaluated_designs()
+        finite = np.isfinite(obj) & np.isfinite(viol)
+        flat, obj, viol = flat[finite], obj[finite], viol[finite]
+        if len(flat) < MIN_FIT_POINTS:
+            return True
+        shape = np.array(self.space.shape)
+        rng = np.random.default_rng([abs(int(self.seed or 0)), self.n_unique()])
+        cand = np.unique(rng.integers(0, int(np.prod(shape)), self.cfg.surrogate_candidates))
+        cand = cand[~self.counting.lookup(self.space.unflat(cand))[2]]
+        rows, pred = surrogate_picks(self.space, self.space.unflat(flat), obj, viol,
+                                     self.space.unflat(cand), self.cfg.basin_radius,
+                                     self.cfg.surrogate_picks, self.cfg.surrogate_fit_max)
+        scale = ops.unit_index_scale(shape)
+        for row, predicted in zip(rows, pred):
+            q = self.space.unflat(cand[row:row + 1])
+            o, v, _, ev = self.evaluate(q)
+            self.offer_best(q, o, v, ev)
+            if not self.tick('climb', self.space.values(q)) or not ev.all():
+                return False
+            key = int(cand[row])
+            seed = bool(v[0] <= 0) and key not in self.climbed
+            if seed:
+                all_flat, all_obj, all_viol = self.counting.evaluated_designs()
+                near = cKDTree(self.space.unflat(all_flat) / scale).query_ball_point(
+                    q[0] / scale, self.cfg.basin_radius)
+                seed = bool(o[0] >= max(all_obj[j] for j in near if all_viol[j] <= 0))
+            end = None
+            if seed:
+                self.climbed.add(key)
+                ok, end = self._climb_from(o[0], v[0], q[0], steepest_axis=True)
+                self.climb_log.append((key, end, bool(ok)))
+                if not ok:
+                    return False
+            self.surrogate_log.append((key, float(predicted), float(o[0]), seed, end))
         return True
 
     def _worth_trace(self) -> Optional[str]:
