@@ -110,4 +110,4 @@ def test_it_reads_what_the_benchmark_writes(cmp, tmp_path, capsys):
     assert fields[1:7] == [str(v) for v in (rnd['budget'], rnd['runs'], rnd['hits'],
                                             rnd['base_hits'], rnd['base_only'],
                                             rnd['method_only'])]
-    assert float(fields[7]) == pytest.approx(rnd['p'], abs=5e-4)
+    assert fields[7] == '%.3f' % rnd['p']                 # printed to three decimals

@@ -26,15 +26,16 @@ def census():
 
 def test_a_run_whose_climb_left_the_optimums_basin_is_classed_so(census):
     # syn-multimodal-t4 s533 (tuning half, column 33), trial 1 of the benchmark: a climb
-    # starts in the optimum's ascent basin (6,121 designs) and ends on another bump
+    # starts in the optimum's ascent basin (6,121 designs) and ends on another bump; the
+    # twentieth round's rule (recommended-v19), before the surrogate picks
     table = LS.synthetic_table('multimodal', [533])
-    rec = census.census_run(table, 0, 'recommended', census.run_seed(33, 1), 826)
+    rec = census.census_run(table, 0, 'recommended-v19', census.run_seed(33, 1), 826)
     assert rec['class'] == 'climbed-left'
     assert rec['basin_size'] == 6121 and rec['basin_evaluated'] > 0
     k_opt, _ = table.optimum(0)
     assert rec['climbs_from_basin'] >= 1 and k_opt not in rec['climb_ends_from_basin']
     # trial 0 of the benchmark hits it
-    assert census.census_run(table, 0, 'recommended', census.run_seed(33, 0), 826)['class'] \
+    assert census.census_run(table, 0, 'recommended-v19', census.run_seed(33, 0), 826)['class'] \
         == 'hit'
 
 
