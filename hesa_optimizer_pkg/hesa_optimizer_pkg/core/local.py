@@ -743,15 +743,13 @@ class LocalPhases:
                     best = t
         return True, best, seen[best][1] <= 0
 
-    def climb(self, steepest_axis: bool = False) -> bool:
+    def climb(self) -> bool:
         """Line climbs along every axis from the target until a whole pass stays put.
 
         The cheap way up a smooth bump (gallop and ternary search per axis, a few
         evaluations per axis); used from basin seeds (``basin_climbs``).  False when the
-        run must stop.  ``steepest_axis``: :meth:`climb_steepest_axis` instead.
+        run must stop.
         """
-        if steepest_axis:
-            return self.climb_steepest_axis()
         eng = self.engine
         while eng.target.idx is not None:
             before = self.flat_key(eng.target.idx)

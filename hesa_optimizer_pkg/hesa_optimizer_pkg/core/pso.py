@@ -663,12 +663,14 @@ class Engine:
     def _climb_from(self, obj, viol, idx, steepest_axis: bool = False):
         """One basin climb (and its traces) from a seed: (ok, the end's flat index).
 
-        ``steepest_axis``: Gauss-Southwell climbs (:meth:`.local.LocalPhases.climb`).
+        ``steepest_axis``: Gauss-Southwell climbs
+        (:meth:`.local.LocalPhases.climb_steepest_axis`) in place of the cyclic ones.
         """
+        climb = self.local.climb_steepest_axis if steepest_axis else self.local.climb
         self.focus = ops.Best(self.space.dim)
         self.focus.offer(obj, viol, self.coords.position_of(idx), idx)
         traced = self.peak is not None and self.cfg.climb_trace_patience > 0
-        ok = self.local.climb(steepest_axis)
+        ok = climb()
         while ok and traced:
             worth = self._worth_trace()
             if worth is None:
@@ -684,7 +686,7 @@ class Engine:
             elif self.local.flat_key(self.focus.idx) == end:
                 break
             else:
-                ok = self.local.climb(steepest_axis)
+                ok = climb()
         end = self.local.flat_key(self.focus.idx)
         self.climbed.add(end)
         if ok and self.focus.viol <= 0:
@@ -711,13 +713,15 @@ class Engine:
         shape = np.array(self.space.shape)
         rng = np.random.default_rng([abs(int(self.seed or 0)), self.n_unique()])
         cand = np.unique(rng.integers(0, int(np.prod(shape)), self.cfg.surrogate_candidates))
-        cand = cand[~self.counting.lookup(self.space.unflat(cand))[2]]
-        rows, pred = surrogate_picks(self.space, self.space.unflat(flat), obj, viol,
-                                     self.space.unflat(cand), self.cfg.basin_radius,
-                                     self.cfg.surrogate_picks, self.cfg.surrogate_fit_max)
+        cand_idx = self.space.unflat(cand)
+        unevaluated = ~self.counting.lookup(cand_idx)[2]
+        cand, cand_idx = cand[unevaluated], cand_idx[unevaluated]
+        rows, pred = surrogate_picks(self.space, self.space.unflat(flat), obj, viol, cand_idx,
+                                     self.cfg.basin_radius, self.cfg.surrogate_picks,
+                                     self.cfg.surrogate_fit_max)
         scale = ops.unit_index_scale(shape)
         for row, predicted in zip(rows, pred):
-            q = self.space.unflat(cand[row:row + 1])
+            q = cand_idx[row:row + 1]
             o, v, _, ev = self.evaluate(q)
             self.offer_best(q, o, v, ev)
             if not self.tick('climb', self.space.values(q)) or not ev.all():
