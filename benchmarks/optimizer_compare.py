@@ -10,7 +10,10 @@ base, per budget:
   target (fewer than 90 % exact or 99 % near hits in a column);
 * the discordant runs: those only the base hits and those only the method hits;
 * the two-sided exact McNemar p-value (a binomial test of the discordant counts), the
-  chance of a split at least this uneven if both methods hit equally often;
+  chance of a split at least this uneven if both methods hit equally often; the same for
+  near hits (1e-5), the target's second half;
+* the paired runs that took the same path: the same best design and the same anytime
+  curve (an option that should not change runs is checked with this);
 * the columns whose exact-hit count changed.
 
 A difference in total hits says little by itself: two rules that trade columns move the
@@ -40,7 +43,11 @@ class ResultsError(ValueError):
 
 
 def load_runs(paths):
-    """Return {method: {(landscape, cycle, trial, budget): (exact, near)}} from result files."""
+    """Return {method: {(landscape, cycle, trial, budget): (exact, near, path)}}.
+
+    ``path``: (best design's flat key, anytime curve) where the records hold them, else
+    (None, None).
+    """
     runs = collections.defaultdict(dict)
     for path in paths:
         try:
@@ -52,14 +59,17 @@ def load_runs(paths):
         for r in records:
             try:
                 key = (r['landscape'], r['cycle'], int(r['trial']), int(r['budget']))
-                outcome = tuple(bool(r[k]) for k in _OUTCOME)
+                curve = r.get('curve')
+                path_ = (r.get('best_flat'), None if curve is None else tuple(curve))
+                outcome = tuple(bool(r[k]) for k in _OUTCOME) + (path_,)
                 method = r['method']
             except (KeyError, TypeError, ValueError) as exc:
                 raise ResultsError('%s: a record lacks %s' % (path, exc)) from None
             held = runs[method].get(key)
             if held is not None and held != outcome:
                 raise ResultsError('%s: %s %s %s trial %d budget %d is recorded twice with '
-                                   'different outcomes' % ((path, method) + key))
+                                   'different outcomes (hits, best design or anytime curve)'
+                                   % ((path, method) + key))
             runs[method][key] = outcome
     return dict(runs)
 
@@ -102,6 +112,8 @@ def compare(runs, base):
                 continue
             base_only = sum(a[k][0] and not b[k][0] for k in keys)
             other_only = sum(b[k][0] and not a[k][0] for k in keys)
+            near_base_only = sum(a[k][1] and not b[k][1] for k in keys)
+            near_other_only = sum(b[k][1] and not a[k][1] for k in keys)
             cols, base_cols = _columns(b, keys), _columns(a, keys)
             rows.append({
                 'method': method, 'budget': budget, 'runs': len(keys),
@@ -109,6 +121,9 @@ def compare(runs, base):
                 'base_hits': sum(a[k][0] for k in keys),
                 'base_only': base_only, 'method_only': other_only,
                 'p': mcnemar_p(base_only, other_only),
+                'near_base_only': near_base_only, 'near_method_only': near_other_only,
+                'near_p': mcnemar_p(near_base_only, near_other_only),
+                'same_path': sum(a[k][2][0] is not None and a[k][2] == b[k][2] for k in keys),
                 'below_target': ['%s %s' % k[:2] for k in below_target(cols)],
                 'changed': ['%s %s %d->%d' % (k[0], k[1], base_cols[k][1], v[1])
                             for k, v in sorted(cols.items()) if v[1] != base_cols[k][1]],
@@ -128,12 +143,15 @@ def main(argv=None):
         rows = compare(load_runs(args.results), args.base)
     except ResultsError as exc:
         ap.error(str(exc))
-    print('%-28s %6s %5s %9s %9s %9s %9s %7s %6s' % (
-        'method', 'budget', 'runs', 'hits', 'base', 'base-only', 'only-it', 'p', 'below'))
+    print('%-28s %6s %5s %9s %9s %9s %9s %7s %6s %6s %9s %7s %6s' % (
+        'method', 'budget', 'runs', 'hits', 'base', 'base-only', 'only-it', 'p', 'below',
+        'near', 'near-disc', 'near-p', 'same'))
     for r in rows:
-        print('%-28s %6d %5d %9d %9d %9d %9d %7.3f %6d' % (
+        print('%-28s %6d %5d %9d %9d %9d %9d %7.3f %6d %6d %9s %7.3f %6d' % (
             r['method'], r['budget'], r['runs'], r['hits'], r['base_hits'], r['base_only'],
-            r['method_only'], r['p'], len(r['below_target'])))
+            r['method_only'], r['p'], len(r['below_target']), r['near_1e-05'],
+            '%d:%d' % (r['near_base_only'], r['near_method_only']), r['near_p'],
+            r['same_path']))
         if args.columns:
             if r['below_target']:
                 print('    below target: ' + ', '.join(r['below_target']))

@@ -21,10 +21,10 @@ def cmp():
     return _load('optimizer_compare')
 
 
-def _record(method, cycle, trial, success, near=None, budget=826):
+def _record(method, cycle, trial, success, near=None, budget=826, **path):
     return {'method': method, 'landscape': 'L', 'cycle': cycle, 'trial': trial,
             'budget': budget, 'success': success,
-            'near_1e-05': success if near is None else near}
+            'near_1e-05': success if near is None else near, **path}
 
 
 def _write(path, records):
@@ -52,6 +52,11 @@ def test_discordant_runs_and_the_exact_p_value(cmp, tmp_path):
     assert b['p'] == pytest.approx(2 * (1 + 8 + 28) / 256)
     assert b['below_target'] == ['L c2']
     assert b['changed'] == ['L c2 10->4', 'L c3 8->10']
+    # near hits: B is near in c2 only where it hits (6 runs only A is near), and near in
+    # all of c3 (2 runs only B is near)
+    assert (b['near_base_only'], b['near_method_only']) == (6, 2)
+    assert b['near_p'] == pytest.approx(b['p'])
+    assert b['same_path'] == 0 == a['same_path']          # the records hold no paths
     # a one-sided split of five: p = 2 / 2^5
     assert cmp.mcnemar_p(0, 5) == pytest.approx(1 / 16)
 
@@ -61,6 +66,20 @@ def test_a_near_miss_counts_against_the_near_target(cmp, tmp_path):
     recs = [_record('A', 'c', t, t != 3, near=t != 3) for t in range(10)]
     (row,) = cmp.compare(cmp.load_runs([_write(tmp_path / 'a.json', recs)]), 'A')
     assert row['hits'] == 9 and row['near_1e-05'] == 9 and row['below_target'] == ['L c']
+
+
+def test_runs_that_took_the_same_path_are_counted(cmp, tmp_path):
+    # trial 0: same best design and curve; 1: same best, another curve; 2: another best
+    recs = [_record('A', 'c', t, True, best_flat=7, curve=[0.5, 0.0]) for t in range(3)]
+    recs += [_record('B', 'c', 0, True, best_flat=7, curve=[0.5, 0.0]),
+             _record('B', 'c', 1, True, best_flat=7, curve=[0.4, 0.0]),
+             _record('B', 'c', 2, False, best_flat=9, curve=[0.5, 0.1])]
+    a, b = cmp.compare(cmp.load_runs([_write(tmp_path / 'a.json', recs)]), 'A')
+    assert (a['same_path'], b['same_path']) == (3, 1)
+    # one run recorded twice with another curve is refused
+    clash = [_record('A', 'c', 0, True, best_flat=7, curve=[0.4, 0.0])]
+    with pytest.raises(cmp.ResultsError, match='anytime curve'):
+        cmp.load_runs([_write(tmp_path / 'a.json', recs), _write(tmp_path / 'c.json', clash)])
 
 
 def test_runs_are_paired_per_budget_and_only_where_both_hold_them(cmp, tmp_path):
@@ -111,3 +130,7 @@ def test_it_reads_what_the_benchmark_writes(cmp, tmp_path, capsys):
                                             rnd['base_hits'], rnd['base_only'],
                                             rnd['method_only'])]
     assert fields[7] == '%.3f' % rnd['p']                 # printed to three decimals
+    assert fields[9:] == [str(rnd['near_1e-05']),
+                          '%d:%d' % (rnd['near_base_only'], rnd['near_method_only']),
+                          '%.3f' % rnd['near_p'], str(rnd['same_path'])]
+    assert base['same_path'] == base['runs']              # every run is its own path
