@@ -106,6 +106,11 @@ HI_PSO_METHODS = {
     # twenty-fourth round: climbs from the best predictions of a thin-plate-spline surrogate
     # of every evaluation, Gauss-Southwell (recommended = v19 + try-surrogate-picks)
     'try-surrogate-picks': ('recommended-v19', {'surrogate_picks': 4}),
+    'recommended-v20': ('recommended-v20', {}),
+    # twenty-fifth round: the surrogate asked again only once the evaluations have grown
+    # by a quarter (recommended = v20 + try-surrogate-growth) or by half
+    'try-surrogate-growth': ('recommended-v20', {'surrogate_growth': 0.25}),
+    'try-surrogate-growth-50': ('recommended-v20', {'surrogate_growth': 0.5}),
     # ablations of the improved variant
     'abl-no-trace': ('improved', {'boundary_trace': False}),
     'abl-no-trace-no-ls': ('improved', {'boundary_trace': False, 'local_search': False}),

@@ -106,8 +106,11 @@ CASES = (
     ('beside-boundary-small', 'hi-pso', 'recommended-v19', 250, {'n_particles': 6}),
     # recorded when climbs from surrogate picks became part of `recommended` (2026-12-23,
     # twenty-fourth round)
-    ('surrogate-budget', 'hi-pso', 'recommended', 400, {}),
-    ('surrogate-small', 'hi-pso', 'recommended', 250, {'n_particles': 6}),
+    ('surrogate-budget', 'hi-pso', 'recommended-v20', 400, {}),
+    ('surrogate-small', 'hi-pso', 'recommended-v20', 250, {'n_particles': 6}),
+    # recorded when the surrogate's geometric schedule became part of `recommended`
+    # (2026-12-23, twenty-fifth round); short runs are v20's, so a long one
+    ('growth-long', 'hi-pso', 'recommended', 3000, {}),
 )
 SEEDS = (0, 1, 7)
 

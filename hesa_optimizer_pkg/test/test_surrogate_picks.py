@@ -145,10 +145,52 @@ def test_the_option_off_gives_v19_run_for_run():
 
 def test_the_option_is_validated_and_only_in_recommended():
     assert not P.SwarmConfig().surrogate_picks
-    assert [v for v in P.VARIANTS if P.VARIANTS[v].surrogate_picks] == ['recommended']
+    assert [v for v in P.VARIANTS if P.VARIANTS[v].surrogate_picks] == [
+        'recommended-v20', 'recommended']
     with pytest.raises(RequestError, match='surrogate_picks'):
         P.SwarmConfig(surrogate_picks=-1)
     with pytest.raises(RequestError, match='surrogate_fit_max'):
         P.SwarmConfig(surrogate_fit_max=MIN_FIT_POINTS - 1)
     with pytest.raises(RequestError, match='surrogate_candidates'):
         P.SwarmConfig(surrogate_candidates=0)
+
+
+def test_a_long_run_asks_the_surrogate_on_a_geometric_schedule():
+    """surrogate_growth (twenty-fifth round): asks grow geometrically in a long run.
+
+    A 4,000-evaluation run restarts every hundred evaluations or so; asking the model at
+    each restart is most of a long run's time.
+    """
+    table = LS.synthetic_table('multimodal', [12])
+    every = _engine_on(table, 'recommended-v20', seed=0, budget=4000)
+    every.solve()
+    grown = _engine_on(table, 'recommended', seed=0, budget=4000)
+    grown.solve()
+    assert P.VARIANTS['recommended'].surrogate_growth == 0.25
+    asks = np.array(grown.surrogate_asks)
+    assert asks[0] >= MIN_FIT_POINTS
+    assert (asks[1:] >= 1.25 * asks[:-1]).all()
+    # geometric: at most one ask per 25 % of growth from the first
+    assert len(asks) <= 1 + np.log(4000 / asks[0]) / np.log(1.25)
+    assert len(every.surrogate_asks) >= 2 * len(asks), (every.surrogate_asks, asks)
+    # the picks of every ask are logged; nothing is asked between the asks
+    assert len(grown.surrogate_log) <= 4 * len(asks)
+
+
+def test_the_schedule_leaves_short_runs_as_they_were():
+    """At the benchmark's 826 evaluations a run asks about twice, hundreds apart."""
+    table = LS.synthetic_table('multimodal', [533])
+    for seed in range(3):
+        grown = _engine_on(table, 'recommended', seed=seed)
+        every = _engine_on(table, 'recommended-v20', seed=seed)
+        assert _run_record(grown) == _run_record(every)
+        assert grown.surrogate_asks == every.surrogate_asks
+        assert len(grown.surrogate_asks) >= 2
+
+
+def test_the_schedule_is_validated_and_only_in_recommended():
+    assert not P.SwarmConfig().surrogate_growth
+    assert [v for v in P.VARIANTS if P.VARIANTS[v].surrogate_growth] == ['recommended']
+    for bad in (-0.1, float('nan'), float('inf')):
+        with pytest.raises(RequestError, match='surrogate_growth'):
+            P.SwarmConfig(surrogate_growth=bad)

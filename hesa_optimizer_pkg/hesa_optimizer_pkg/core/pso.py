@@ -36,6 +36,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, replace
 import hashlib
 import json
+import math
 from typing import Callable, Dict, List, Mapping, Optional
 
 import numpy as np
@@ -190,6 +191,12 @@ class SwarmConfig:
     #: the surrogate is fitted to at most this many evaluations (the best), bounding its
     #: cost (cubic in the points) whatever the budget
     surrogate_fit_max: int = 1024
+    #: the surrogate is asked again only once the evaluations have grown by this fraction
+    #: since it was last asked (0: at every restart).  Long runs restart every hundred
+    #: evaluations or so while the model changes little, so asking at every restart costs
+    #: most of a 20,000-evaluation run's time; a geometric schedule asks about log(budget)
+    #: times and leaves short runs, whose restarts are far apart, as they were
+    surrogate_growth: float = 0.0
     #: of the basin_climbs before each restart, climb this many before the polish: a
     #: polish (trace, slice walk and survey) on one bump's boundary can spend the budget
     #: before the other bumps' seeds are climbed
@@ -265,6 +272,8 @@ class SwarmConfig:
             raise RequestError('basin_climbs must be zero or positive')
         if self.surrogate_picks < 0:
             raise RequestError('surrogate_picks must be zero (off) or positive')
+        if not 0 <= self.surrogate_growth < math.inf:
+            raise RequestError('surrogate_growth must be zero (every restart) or positive')
         if self.surrogate_candidates < 1 or self.surrogate_fit_max < MIN_FIT_POINTS:
             raise RequestError('surrogate_candidates must be positive and surrogate_fit_max '
                                'at least %d' % MIN_FIT_POINTS)
@@ -380,9 +389,12 @@ VARIANTS['recommended-v18'] = replace(VARIANTS['recommended-v17'],
 #: comparison.
 VARIANTS['recommended-v19'] = replace(VARIANTS['recommended-v18'], peak_beside_boundary=True)
 #: recommended-v19 that climbs from up to four surrogate picks once per restart, with
-#: Gauss-Southwell climbs (twenty-fourth round, chosen on the tuning half;
-#: docs/optimizer.md).
-VARIANTS['recommended'] = replace(VARIANTS['recommended-v19'], surrogate_picks=4)
+#: Gauss-Southwell climbs (twenty-fourth round), kept for comparison.
+VARIANTS['recommended-v20'] = replace(VARIANTS['recommended-v19'], surrogate_picks=4)
+#: recommended-v20 that asks the surrogate again only once the evaluations have grown by a
+#: quarter (twenty-fifth round: the same runs up to about 2,000 evaluations, a
+#: 20,000-evaluation run 3.6 times faster; docs/optimizer.md).
+VARIANTS['recommended'] = replace(VARIANTS['recommended-v20'], surrogate_growth=0.25)
 
 
 def swarm_config_digest(variant: str = 'improved', overrides: Optional[Mapping] = None) -> str:
@@ -451,6 +463,7 @@ class Engine:
         self.climb_log = []           # (seed, end, finished) of every basin climb, in order
         self.peak = None              # flat key of the first interior peak a climb ended at
         self.surrogate_restart = -1   # the restart whose basin climbs asked the surrogate
+        self.surrogate_asks = []      # unique evaluations at each time the surrogate was asked
         #: (pick's flat key, predicted, evaluated objective, climbed, climb's end or None)
         self.surrogate_log = []
         self.peak_sampled = False
@@ -632,12 +645,13 @@ class Engine:
         False when the run stops.  Seeds are found again after every climb: a climb's
         evaluations can show that the next seed sits on the slope of a basin already
         climbed.  ``until_peak``: stop once a climb has ended at an interior peak.  With
-        surrogate_picks, the first call of each restart climbs the surrogate's picks first.
+        surrogate_picks, the first call of each restart climbs the surrogate's picks first
+        (when the evaluations have grown by surrogate_growth since it was last asked).
         """
         if (self.cfg.surrogate_picks and self.coords.discrete
                 and self.surrogate_restart != self.n_restarts):
             self.surrogate_restart = self.n_restarts
-            if not self._climb_surrogate_picks():
+            if self._surrogate_due() and not self._climb_surrogate_picks():
                 return False
         for _ in range(self.cfg.basin_climbs if n is None else n):
             if until_peak and self.peak is not None:
@@ -696,6 +710,11 @@ class Engine:
         self.focus = None
         return ok, end
 
+    def _surrogate_due(self) -> bool:
+        """Whether the evaluations have grown by surrogate_growth since the last ask."""
+        asks = self.surrogate_asks
+        return not asks or self.n_unique() >= asks[-1] * (1.0 + self.cfg.surrogate_growth)
+
     def _climb_surrogate_picks(self) -> bool:
         """Evaluate the surrogate's picks; climb from each that is a basin seed.
 
@@ -710,6 +729,7 @@ class Engine:
         flat, obj, viol = flat[finite], obj[finite], viol[finite]
         if len(flat) < MIN_FIT_POINTS:
             return True
+        self.surrogate_asks.append(self.n_unique())
         shape = np.array(self.space.shape)
         rng = np.random.default_rng([abs(int(self.seed or 0)), self.n_unique()])
         cand = np.unique(rng.integers(0, int(np.prod(shape)), self.cfg.surrogate_candidates))
