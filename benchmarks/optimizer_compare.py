@@ -12,8 +12,9 @@ base, per budget:
 * the two-sided exact McNemar p-value (a binomial test of the discordant counts), the
   chance of a split at least this uneven if both methods hit equally often; the same for
   near hits (1e-5), the target's second half;
-* the paired runs that took the same path: the same best design and the same anytime
-  curve (an option that should not change runs is checked with this);
+* the paired runs with the same best design and the same anytime curve at its sample
+  points: an option meant not to change runs must keep every run so, though a run can
+  change between the sample points without showing here;
 * the columns whose exact-hit count changed.
 
 A difference in total hits says little by itself: two rules that trade columns move the

@@ -195,7 +195,7 @@ class SwarmConfig:
     #: since it was last asked (0: at every restart).  Long runs restart every hundred
     #: evaluations or so while the model changes little, so asking at every restart costs
     #: most of a 20,000-evaluation run's time; a geometric schedule asks about log(budget)
-    #: times and leaves short runs, whose restarts are far apart, as they were
+    #: times and leaves most short runs, whose restarts are mostly far apart, as they were
     surrogate_growth: float = 0.0
     #: of the basin_climbs before each restart, climb this many before the polish: a
     #: polish (trace, slice walk and survey) on one bump's boundary can spend the budget
@@ -392,7 +392,7 @@ VARIANTS['recommended-v19'] = replace(VARIANTS['recommended-v18'], peak_beside_b
 #: Gauss-Southwell climbs (twenty-fourth round), kept for comparison.
 VARIANTS['recommended-v20'] = replace(VARIANTS['recommended-v19'], surrogate_picks=4)
 #: recommended-v20 that asks the surrogate again only once the evaluations have grown by a
-#: quarter (twenty-fifth round: the same runs up to about 2,000 evaluations, a
+#: quarter (twenty-fifth round: the same hits as v20 on both halves at the 1 % budget, a
 #: 20,000-evaluation run 3.6 times faster; docs/optimizer.md).
 VARIANTS['recommended'] = replace(VARIANTS['recommended-v20'], surrogate_growth=0.25)
 
