@@ -77,7 +77,8 @@ VARIANT_STEPS = [
      {'climb_trace_blocked_better': False}),
     ('recommended-v19', 'recommended-v18', {'peak_beside_boundary': True},
      {'peak_beside_boundary': False}),
-    ('recommended', 'recommended-v19', {'surrogate_picks': 4}, {'surrogate_picks': 0}),
+    ('recommended-v20', 'recommended-v19', {'surrogate_picks': 4}, {'surrogate_picks': 0}),
+    ('recommended', 'recommended-v20', {'surrogate_growth': 0.25}, {'surrogate_growth': 0.0}),
 ]
 
 
