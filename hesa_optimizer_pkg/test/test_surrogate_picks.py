@@ -177,8 +177,13 @@ def test_a_long_run_asks_the_surrogate_on_a_geometric_schedule():
     assert len(grown.surrogate_log) <= 4 * len(asks)
 
 
-def test_the_schedule_leaves_short_runs_as_they_were():
-    """At the benchmark's 826 evaluations a run asks about twice, hundreds apart."""
+def test_the_schedule_leaves_runs_whose_asks_are_far_apart_as_they_were():
+    """On -t4 s533 at 826 evaluations the asks are hundreds of evaluations apart.
+
+    Not every short run is unchanged: where late restarts come close together (101 of
+    the 4,510 tuning runs, interior non-monotone and plateau landscapes) an ask is skipped
+    (docs/optimizer.md, twenty-fifth round).
+    """
     table = LS.synthetic_table('multimodal', [533])
     for seed in range(3):
         grown = _engine_on(table, 'recommended', seed=seed)
