@@ -70,6 +70,20 @@ def test_suite_halves_are_disjoint_and_named_in_docs():
         assert name in doc, name
 
 
+def test_no_synthetic_instance_is_in_both_halves():
+    """A tuning instance (family, seed) is never an evaluation instance too."""
+    def instances(half):
+        out = set()
+        for name in LS.halves()[half]:
+            synthetic = LS.LANDSCAPES[name].synthetic
+            if synthetic:
+                out.update((synthetic[0], int(s)) for s in synthetic[1])
+        return out
+    tuning, evaluation = instances('tuning'), instances('evaluation')
+    assert ('multimodal', 600) in tuning and ('multimodal', 699) in tuning
+    assert tuning and evaluation and tuning.isdisjoint(evaluation)
+
+
 def test_recommended_finds_the_optimum_of_the_small_table(small_table):
     k, obj, _ = small_table.true_optimum()
     for seed in range(5):

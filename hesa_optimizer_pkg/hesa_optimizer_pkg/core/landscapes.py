@@ -373,6 +373,8 @@ _SIXTH_EVALUATION_SEEDS = tuple(range(300, 320))
 #: eighth round: fresh tuning instances (the -t3 ones had been tuned on for three rounds)
 _EIGHTH_TUNING_SEEDS = tuple(range(500, 530))
 _EIGHTH_MULTIMODAL_SEEDS = tuple(range(500, 550))
+#: twenty-sixth round: fresh multimodal tuning instances (no evaluation instance uses them)
+_TWENTY_SIXTH_MULTIMODAL_SEEDS = tuple(range(600, 700))
 
 
 def _seed_text(seeds: Tuple[int, ...]) -> str:
@@ -488,6 +490,11 @@ LANDSCAPES: Dict[str, Landscape] = {ls.name: ls for ls in (
     # eighth round: fresh synthetic instances again (on the -t3 ones the default had
     # 97 % of interior-monotone hits, on these 89 %: they had been tuned on)
     *_synthetic_instances('t4', 'tuning', _EIGHTH_TUNING_SEEDS, _EIGHTH_MULTIMODAL_SEEDS),
+    # twenty-sixth round: fresh multimodal instances (-t3 and -t4 had been tuned on since the
+    # fifth and eighth rounds: 98.4 % of their runs hit, 96.5 % of these; the other
+    # families' tuning runs all hit)
+    Landscape('syn-multimodal-t5', 'tuning', 'as syn-multimodal-t, seeds 600-699',
+              synthetic=('multimodal', _TWENTY_SIXTH_MULTIMODAL_SEEDS)),
     # --- evaluation half ---
     Landscape('twin-bound-1.6e4', 'evaluation', 'damping bound c+ = 1.6e4 N s/m',
               damping_bound=1.6e4),
