@@ -32,12 +32,15 @@ def run_node(node_class, args=None, num_threads=4):
             raise
     finally:
         if node is not None:
-            # logged once the node (and its /rosout publisher) is gone: a node logger would
-            # try /rosout on a context the signal already shut down ("Failed to publish log
-            # message to rosout: publisher's context is invalid")
+            # logged on the console only, under a child name that has no /rosout entry: the
+            # signal has already shut the context down, and destroy_node() defers the node's
+            # own teardown (its /rosout entry included) while a callback still holds one of
+            # its entities (a timer publishing when the signal came), so the node's own name
+            # would try /rosout on the dead context ("Failed to publish log message to
+            # rosout: publisher's context is invalid"; seen in a CI rehearsal)
             name = node.get_logger().name
             node.destroy_node()
-            rclpy.logging.get_logger(name).info('shutting down')
+            rclpy.logging.get_logger(name + '.process').info('shutting down')
         rclpy.try_shutdown()
     return 0
 

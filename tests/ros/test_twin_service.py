@@ -91,7 +91,10 @@ def test_node_exits_cleanly_on_signal(twin, ros_node, sig):
     code = stop_process(twin, sig=sig, grace_s=10.0)
     assert code == 0, open(twin.log_path).read()
     assert time.monotonic() - started < 10.0
-    assert 'shutting down' in open(twin.log_path).read()
+    log = open(twin.log_path).read()
+    # console only, under a name with no /rosout entry (run_node: the context is gone)
+    assert '[hesa.twin.process]: shutting down' in log, log
+    assert 'Failed to publish log message to rosout' not in log, log
 
 
 def test_cli_evaluates_through_the_service(twin, ros_node):
