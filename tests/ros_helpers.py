@@ -12,6 +12,10 @@ from hesa_bringup.graph import node_command
 
 _STARTED = []
 
+#: what rcl writes to stderr when a log line is published on a context already shut down
+#: (a node's stop must never print it: hesa_twin_pkg.node_common.run_node)
+ROSOUT_ON_DEAD_CONTEXT = 'Failed to publish log message to rosout'
+
 
 def start_process(cmd, log_path=None):
     """Start ``cmd`` in its own process group, output to ``log_path`` (or discarded)."""

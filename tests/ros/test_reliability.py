@@ -18,8 +18,8 @@ from hesa_twin_pkg.core.parameters import load_parameters
 from hesa_twin_pkg.topics import EFFICIENCY_QOS, SAMPLES_QOS
 import pytest
 from rclpy.action import ActionClient
-from ros_helpers import call, DISCOVERY_SETTLE_S, run_cli, start_process, stop_process, \
-    wait_for_service
+from ros_helpers import call, DISCOVERY_SETTLE_S, ROSOUT_ON_DEAD_CONTEXT, run_cli, \
+    start_process, stop_process, wait_for_service
 from std_srvs.srv import Trigger
 
 TWIN = '/hesa/twin'
@@ -41,7 +41,7 @@ def graph(tmp_path_factory):
     assert stop_process(twin) == 0 and stop_process(optimizer) == 0
     for log in ('twin.log', 'optimizer.log'):
         text = (tmp / log).read_text()
-        assert 'Failed to publish log message to rosout' not in text, text
+        assert ROSOUT_ON_DEAD_CONTEXT not in text, text
         assert 'never retrieved' not in text and 'Traceback' not in text, text
 
 

@@ -13,7 +13,8 @@ from hesa_twin_pkg.core.catalogue import STUDY_DUTY_CYCLES
 from hesa_twin_pkg.core.design import design_matrix, design_row
 from hesa_twin_pkg.core.parameters import load_parameters
 import pytest
-from ros_helpers import call, run_cli, start_process, stop_process, wait_for_service
+from ros_helpers import call, ROSOUT_ON_DEAD_CONTEXT, run_cli, start_process, stop_process, \
+    wait_for_service
 
 SERVICE = '/hesa/twin/evaluate_design'
 
@@ -94,7 +95,7 @@ def test_node_exits_cleanly_on_signal(twin, ros_node, sig):
     log = open(twin.log_path).read()
     # console only, under a name with no /rosout entry (run_node: the context is gone)
     assert '[hesa.twin.process]: shutting down' in log, log
-    assert 'Failed to publish log message to rosout' not in log, log
+    assert ROSOUT_ON_DEAD_CONTEXT not in log, log
 
 
 def test_cli_evaluates_through_the_service(twin, ros_node):
