@@ -93,6 +93,7 @@ class OptimizerNode(Node):
         self.add_post_set_parameters_callback(self._store_parameters)
         self._slots_lock = threading.Lock()
         self._running = 0
+        self._stopping = threading.Event()
         group = ReentrantCallbackGroup()
         self._group = group
         self._twin_client = None
@@ -140,6 +141,10 @@ class OptimizerNode(Node):
                             'INVALID_REQUEST before the job starts',
                 integer_range=[IntegerRange(from_value=1000, to_value=1_000_000_000,
                                             step=1)])))
+
+    def on_stop_requested(self):
+        """Refuse new jobs and cancel the running ones: the process is stopping (run_node)."""
+        self._stopping.set()
 
     def destroy_node(self):
         for server in self._actions:
@@ -197,6 +202,8 @@ class OptimizerNode(Node):
     # -- job slots ---------------------------------------------------------------------------
     def _take_slot(self):
         with self._slots_lock:
+            if self._stopping.is_set():
+                raise Busy('the optimizer node is shutting down; retry on a running one')
             limit = self.get_parameter('max_concurrent_jobs').value
             if self._running >= limit:
                 raise Busy('%d jobs are running (max_concurrent_jobs); retry later' % limit)
@@ -340,7 +347,8 @@ class OptimizerNode(Node):
         try:
             params, source = self._twin_parameters()
             self._check_goal(kind, goal, params)
-            tracker = ProgressTracker(report, cancel_requested=cancel_requested)
+            tracker = ProgressTracker(report, cancel_requested=lambda: (
+                self._stopping.is_set() or bool(cancel_requested and cancel_requested())))
             if kind == 'optimize':
                 response.result = self._optimize(goal, tracker, params)
             else:
@@ -357,6 +365,8 @@ class OptimizerNode(Node):
                 'max_grid_steps' % kind
         except Cancelled as err:
             response.error_code, response.message = codes.CANCELLED, str(err)
+            if self._stopping.is_set():
+                response.message = 'the optimizer node is shutting down: %s' % err
         except Exception as err:  # a request never kills the node
             self.get_logger().error('%s job %s failed: %r' % (kind, job_id, err))
             response.error_code = codes.INTERNAL_ERROR
@@ -484,8 +494,9 @@ class OptimizerNode(Node):
                            lambda: goal_handle.is_cancel_requested, slot_taken=True)
         if result.error_code == action_type.Result.SUCCESS:
             goal_handle.succeed()
-        elif result.error_code == action_type.Result.CANCELLED:
-            goal_handle.canceled()
+        elif result.error_code == action_type.Result.CANCELLED and \
+                goal_handle.is_cancel_requested:
+            goal_handle.canceled()  # only a goal whose client asked may end CANCELED
         else:
             goal_handle.abort()
         return result

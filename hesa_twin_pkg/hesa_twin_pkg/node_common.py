@@ -1,48 +1,85 @@
 """Run a node until SIGINT or SIGTERM, then tear it down cleanly (shared by every HESA node)."""
 
+import signal
 import sys
+import threading
+import time
 
 import rclpy
-from rclpy._rclpy_pybind11 import RCLError
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
-import rclpy.logging
+from rclpy.signals import SignalHandlerOptions
+
+#: After a stop signal, running callbacks get this long [s] to finish while the node can
+#: still answer, publish and log; well inside the 10 s a supervisor waits before SIGKILL.
+STOP_DRAIN_S = 5.0
+#: The spin wakes at least this often [s] to see a stop signal (Python runs its signal
+#: handlers between bytecodes, not inside the executor's wait).
+SPIN_SLICE_S = 0.1
 
 
-def run_node(node_class, args=None, num_threads=4):
+def run_node(node_class, args=None, num_threads=4, drain_s=STOP_DRAIN_S):
     """
-    Spin ``node_class()`` on a multi-threaded executor until the process is told to stop.
+    Spin ``node_class()`` on a multi-threaded executor until SIGINT or SIGTERM; return 0.
 
-    rclpy's own handlers turn SIGINT and SIGTERM into a context shutdown, which ends the spin;
-    the node is then destroyed and the process exits 0, so a supervisor (``hesa launch``, a
-    test fixture, systemd) can stop it without a traceback.
+    The process handles the signals itself instead of rclpy's handlers, which shut the
+    context down at once: a job then died mid-iteration on a destroyed handle, its client got
+    no answer, and a callback's last log line hit /rosout on a dead context. Here a signal
+    only asks for the stop, and the node goes down in order:
+
+    1. ``"shutting down"`` is logged under the node's name (console and /rosout);
+    2. ``node.on_stop_requested()``, when the node has it, lets it end long work (the
+       optimizer cancels its jobs, which answer CANCELLED and keep their finished groups);
+    3. the executor keeps serving until no callback runs, at most ``drain_s`` (a second
+       signal cuts this short);
+    4. the node is destroyed, then the context is shut down.
     """
-    rclpy.init(args=sys.argv if args is None else args)
+    stop, hurry = threading.Event(), threading.Event()
+    received = []
+
+    def on_signal(signum, frame):
+        received.append(signal.Signals(signum).name)
+        (hurry if stop.is_set() else stop).set()
+
+    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     node = None
     try:
-        node = node_class()
+        rclpy.init(args=sys.argv if args is None else args,
+                   signal_handler_options=SignalHandlerOptions.NO)
+        node = node_class()  # a signal during a slow constructor stops right after it
         executor = MultiThreadedExecutor(num_threads=num_threads)
         executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RCLError:
-        # a signal shut the context down while the executor was building its wait set (an
-        # rclpy race): that is the stop we were asked for, not a failure
-        if rclpy.ok():
-            raise
+        try:
+            while not stop.is_set() and rclpy.ok():
+                executor.spin_once(timeout_sec=SPIN_SLICE_S)
+            node.get_logger().info('shutting down (%s)' % ', '.join(received or ['context']))
+            if hasattr(node, 'on_stop_requested'):
+                node.on_stop_requested()
+            busy = _drain(executor, time.monotonic() + drain_s, hurry)
+            if busy:
+                node.get_logger().warning(
+                    '%d callback(s) still running after %s; stopping anyway'
+                    % (busy, 'a second signal' if hurry.is_set() else '%.0f s' % drain_s))
+        except ExternalShutdownException:
+            pass
+        executor.shutdown(timeout_sec=0.0)
     finally:
         if node is not None:
-            # logged on the console only, under a child name that has no /rosout entry: the
-            # signal has already shut the context down, and destroy_node() defers the node's
-            # own teardown (its /rosout entry included) while a callback still holds one of
-            # its entities (a timer publishing when the signal came), so the node's own name
-            # would try /rosout on the dead context ("Failed to publish log message to
-            # rosout: publisher's context is invalid"; seen in a CI rehearsal)
-            name = node.get_logger().name
             node.destroy_node()
-            rclpy.logging.get_logger(name + '.process').info('shutting down')
         rclpy.try_shutdown()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     return 0
+
+
+def _drain(executor, deadline, hurry):
+    """Spin until no callback of ``executor`` runs; return how many still run at the end."""
+    while True:
+        # rclpy keeps its submitted callbacks (tasks) here; a coroutine waiting on a future
+        # (an action's result request) stays among them until it has answered
+        running = sum(1 for task in getattr(executor, '_futures', ()) if not task.done())
+        if not running or hurry.is_set() or time.monotonic() >= deadline or not rclpy.ok():
+            return running
+        executor.spin_once(timeout_sec=0.05)
 
 
 def message_fields(msg):

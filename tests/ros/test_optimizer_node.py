@@ -2,6 +2,7 @@
 
 import json
 import math
+import signal
 import subprocess
 import threading
 import time
@@ -17,7 +18,8 @@ from hesa_twin_pkg.core.parameters import load_parameters
 import numpy as np
 import pytest
 from rclpy.action import ActionClient
-from ros_helpers import call, DISCOVERY_SETTLE_S, wait_for_service
+from ros_helpers import call, DISCOVERY_SETTLE_S, ROSOUT_ON_DEAD_CONTEXT, \
+    stop_process, wait_for_service
 
 OPT = '/hesa/optimizer'
 SMALL = {'particles': 6, 'iterations': 4, 'seed': 7}
@@ -164,6 +166,42 @@ def test_cancelling_a_kfold_action_stops_it_promptly(optimizer, ros_node, twin):
     assert result.result().status == GoalStatus.STATUS_CANCELED
     assert result.result().result.error_code == KFoldAction.Result.CANCELLED
     assert 'cancelled' in result.result().result.message
+
+
+def test_a_stop_mid_kfold_answers_cancelled_with_the_reason_and_keeps_finished_groups(
+        node_processes, ros_node, tmp_path):
+    """SIGTERM mid-job: the client gets an answer, the node exits 0 at once, the pool stays."""
+    log = tmp_path / 'optimizer.log'
+    optimizer = node_processes.start('hesa_optimizer_pkg', 'optimizer_node', name='optimizer',
+                                     log_path=log, ros_args=[
+                                         '-p', 'memory_pool_dir:=%s' % (tmp_path / 'pools')])
+    runner = ActionRunner(ros_node, KFoldAction, OPT + '/kfold_action')
+    goal = KFoldGoal(method='hi_pso_improved', particles=30, iterations=300, seed=1,
+                     run_name='stopped')
+    handle = runner.send(KFoldAction.Goal(goal=goal))
+    result = handle.get_result_async()
+    runner.spin_until(lambda: runner.feedback and runner.feedback[-1].feedback.progress.group
+                      >= 3, 180.0)  # groups 1 and 2 are in the pool
+
+    stopped = {}
+    stopper = threading.Thread(target=lambda: stopped.update(
+        code=stop_process(optimizer, sig=signal.SIGTERM, grace_s=10.0)))
+    started = time.monotonic()
+    stopper.start()
+    runner.spin_until(lambda: result.done() and not stopper.is_alive(), 15.0)
+    assert stopped['code'] == 0 and time.monotonic() - started < 10.0
+    answer = result.result()
+    # the client did not cancel: the goal is aborted, with the code and the reason
+    assert answer.status == GoalStatus.STATUS_ABORTED
+    assert answer.result.error_code == KFoldAction.Result.CANCELLED
+    assert 'shutting down' in answer.result.message
+    assert 'finished groups are kept in' in answer.result.message
+    pool = json.loads((tmp_path / 'pools' / 'stopped.json').read_text())
+    assert not pool['complete'] and len(pool['groups']) >= 2
+    text = log.read_text()
+    assert '[hesa.optimizer]: shutting down (SIGTERM)' in text, text
+    for bad in (ROSOUT_ON_DEAD_CONTEXT, 'never retrieved', 'Traceback', 'failed'):
+        assert bad not in text, text
 
 
 def test_two_clients_at_once_are_both_served(optimizer, ros_node):

@@ -93,8 +93,8 @@ def test_node_exits_cleanly_on_signal(twin, ros_node, sig):
     assert code == 0, open(twin.log_path).read()
     assert time.monotonic() - started < 10.0
     log = open(twin.log_path).read()
-    # console only, under a name with no /rosout entry (run_node: the context is gone)
-    assert '[hesa.twin.process]: shutting down' in log, log
+    # under the node's own name, while its context still serves /rosout (run_node)
+    assert '[hesa.twin]: shutting down (%s)' % sig.name in log, log
     assert ROSOUT_ON_DEAD_CONTEXT not in log, log
 
 
