@@ -146,6 +146,11 @@ class OptimizerNode(Node):
         """Refuse new jobs and cancel the running ones: the process is stopping (run_node)."""
         self._stopping.set()
 
+    def busy(self):
+        """Return True while a job runs (a stop waits for its CANCELLED answer: run_node)."""
+        with self._slots_lock:
+            return self._running > 0
+
     def destroy_node(self):
         for server in self._actions:
             server.destroy()

@@ -9,9 +9,15 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
-#: After a stop signal, running callbacks get this long [s] to finish while the node can
-#: still answer, publish and log; well inside the 10 s a supervisor waits before SIGKILL.
+#: After a stop signal, the node's long work (``node.busy()``) gets this long [s] to end while
+#: the node can still answer, publish and log; well inside the 10 s a supervisor waits.
 STOP_DRAIN_S = 5.0
+#: Then the executor serves this long [s] more, so the answers of the work that ended reach
+#: their clients (an action's result goes out in a task of its own, after the job's callback).
+STOP_SETTLE_S = 0.3
+#: Callbacks already running when dispatch stops get this long [s] to return before the node
+#: is destroyed (one that touched the node after it would raise "cannot use Destroyable").
+STOP_QUIESCE_S = 2.0
 #: The spin wakes at least this often [s] to see a stop signal (Python runs its signal
 #: handlers between bytecodes, not inside the executor's wait).
 SPIN_SLICE_S = 0.1
@@ -29,9 +35,11 @@ def run_node(node_class, args=None, num_threads=4, drain_s=STOP_DRAIN_S):
     1. ``"shutting down"`` is logged under the node's name (console and /rosout);
     2. ``node.on_stop_requested()``, when the node has it, lets it end long work (the
        optimizer cancels its jobs, which answer CANCELLED and keep their finished groups);
-    3. the executor keeps serving until no callback runs, at most ``drain_s`` (a second
-       signal cuts this short);
-    4. the node is destroyed, then the context is shut down.
+    3. the executor keeps serving while ``node.busy()`` (when the node has it) is true, at
+       most ``drain_s``, then ``STOP_SETTLE_S`` more; a second signal cuts this short;
+    4. no callback may start any more: the queued ones are cancelled, the running ones get
+       ``STOP_QUIESCE_S`` to return (a timer publishing a flood, say);
+    5. the node is destroyed, then the context is shut down.
     """
     stop, hurry = threading.Event(), threading.Event()
     received = []
@@ -54,14 +62,15 @@ def run_node(node_class, args=None, num_threads=4, drain_s=STOP_DRAIN_S):
             node.get_logger().info('shutting down (%s)' % ', '.join(received or ['context']))
             if hasattr(node, 'on_stop_requested'):
                 node.on_stop_requested()
-            busy = _drain(executor, time.monotonic() + drain_s, hurry)
-            if busy:
-                node.get_logger().warning(
-                    '%d callback(s) still running after %s; stopping anyway'
-                    % (busy, 'a second signal' if hurry.is_set() else '%.0f s' % drain_s))
+            if not _drain(executor, getattr(node, 'busy', lambda: False),
+                          time.monotonic() + drain_s, hurry):
+                node.get_logger().warning('work still running after %s; stopping anyway' % (
+                    'a second signal' if hurry.is_set() else '%.0f s' % drain_s))
         except ExternalShutdownException:
             pass
-        executor.shutdown(timeout_sec=0.0)
+        if not _quiesce(executor, STOP_QUIESCE_S):
+            node.get_logger().warning('a callback still runs after %.0f s; destroying the node '
+                                      'under it' % STOP_QUIESCE_S)
     finally:
         if node is not None:
             node.destroy_node()
@@ -71,15 +80,42 @@ def run_node(node_class, args=None, num_threads=4, drain_s=STOP_DRAIN_S):
     return 0
 
 
-def _drain(executor, deadline, hurry):
-    """Spin until no callback of ``executor`` runs; return how many still run at the end."""
-    while True:
-        # rclpy keeps its submitted callbacks (tasks) here; a coroutine waiting on a future
-        # (an action's result request) stays among them until it has answered
-        running = sum(1 for task in getattr(executor, '_futures', ()) if not task.done())
-        if not running or hurry.is_set() or time.monotonic() >= deadline or not rclpy.ok():
-            return running
-        executor.spin_once(timeout_sec=0.05)
+def _drain(executor, busy, deadline, hurry):
+    """Spin until ``busy()`` has been false for ``STOP_SETTLE_S``; False when cut short."""
+    quiet_since = None
+    while not hurry.is_set() and rclpy.ok():
+        now = time.monotonic()
+        if busy():
+            quiet_since = None
+            if now >= deadline:
+                return False
+        elif quiet_since is None:
+            quiet_since = now
+        elif now - quiet_since >= STOP_SETTLE_S:
+            return True
+        # the main loop's slice: rclpy starts a new wait generator whenever it changes
+        executor.spin_once(timeout_sec=SPIN_SLICE_S)
+    return not busy()
+
+
+def _quiesce(executor, timeout_s):
+    """
+    Let no callback start, cancel the queued ones, wait for the running ones; True if none runs.
+
+    rclpy (Jazzy) has no public call for this (``Executor.shutdown(timeout_sec)`` does not
+    wait), so it uses three of the executor's attributes: ``_executor`` (the thread pool of a
+    MultiThreadedExecutor), ``_tasks`` (the callbacks made ready) and ``_work_tracker`` (the
+    callbacks running). An attribute a later rclpy lacks is skipped, not an error.
+    """
+    executor.shutdown(timeout_sec=0.0)
+    pool = getattr(executor, '_executor', None)
+    if pool is not None:
+        pool.shutdown(wait=False, cancel_futures=True)
+    for task, _, _ in list(getattr(executor, '_tasks', ())):
+        if not task.executing() and not task.done():
+            task.cancel()  # closes its coroutine: no "never awaited" warning at exit
+    tracker = getattr(executor, '_work_tracker', None)
+    return tracker is None or tracker.wait(timeout_s)
 
 
 def message_fields(msg):

@@ -170,7 +170,7 @@ def test_cancelling_a_kfold_action_stops_it_promptly(optimizer, ros_node, twin):
 
 def test_a_stop_mid_kfold_answers_cancelled_with_the_reason_and_keeps_finished_groups(
         node_processes, ros_node, tmp_path):
-    """SIGTERM mid-job: the client gets an answer, the node exits 0 at once, the pool stays."""
+    """SIGTERM mid-job: each client gets an answer, the node exits 0 at once, the pool stays."""
     log = tmp_path / 'optimizer.log'
     optimizer = node_processes.start('hesa_optimizer_pkg', 'optimizer_node', name='optimizer',
                                      log_path=log, ros_args=[
@@ -182,13 +182,18 @@ def test_a_stop_mid_kfold_answers_cancelled_with_the_reason_and_keeps_finished_g
     result = handle.get_result_async()
     runner.spin_until(lambda: runner.feedback and runner.feedback[-1].feedback.progress.group
                       >= 3, 180.0)  # groups 1 and 2 are in the pool
+    optimize = wait_for_service(ros_node.node, Optimize, OPT + '/optimize')
+    service = optimize.call_async(_optimize_request(method='pso', particles=300,
+                                                    iterations=1000))
+    runner.spin_until(lambda: any(p.job == 'optimize' for p in runner.progress), 60.0)
 
     stopped = {}
     stopper = threading.Thread(target=lambda: stopped.update(
         code=stop_process(optimizer, sig=signal.SIGTERM, grace_s=10.0)))
     started = time.monotonic()
     stopper.start()
-    runner.spin_until(lambda: result.done() and not stopper.is_alive(), 15.0)
+    runner.spin_until(lambda: result.done() and service.done() and not stopper.is_alive(),
+                      15.0)
     assert stopped['code'] == 0 and time.monotonic() - started < 10.0
     answer = result.result()
     # the client did not cancel: the goal is aborted, with the code and the reason
@@ -196,6 +201,9 @@ def test_a_stop_mid_kfold_answers_cancelled_with_the_reason_and_keeps_finished_g
     assert answer.result.error_code == KFoldAction.Result.CANCELLED
     assert 'shutting down' in answer.result.message
     assert 'finished groups are kept in' in answer.result.message
+    # the service job running beside it is answered too
+    assert service.result().error_code == Optimize.Response.CANCELLED
+    assert 'shutting down' in service.result().message
     pool = json.loads((tmp_path / 'pools' / 'stopped.json').read_text())
     assert not pool['complete'] and len(pool['groups']) >= 2
     text = log.read_text()

@@ -7,7 +7,7 @@ import time
 
 from hesa_bringup.graph import node_command
 from hesa_msgs.msg import Design, DutyCycle
-from hesa_msgs.srv import EvaluateDesign
+from hesa_msgs.srv import EvaluateDesign, RunExcitation
 from hesa_twin_pkg.core.batch import evaluate
 from hesa_twin_pkg.core.catalogue import STUDY_DUTY_CYCLES
 from hesa_twin_pkg.core.design import design_matrix, design_row
@@ -83,6 +83,25 @@ def test_custom_cycle_with_bad_frequency_is_refused(twin, ros_node):
                                                       frequency_hz=0.0))
     assert answer.error_code == EvaluateDesign.Response.INVALID_REQUEST
     assert 'frequency_hz' in answer.message
+
+
+def test_a_twin_stopped_while_it_floods_its_topic_exits_without_a_late_callback_error(
+        node_processes, ros_node, tmp_path):
+    """A timer callback queued or running at the stop must not touch the destroyed node."""
+    for attempt in range(2):  # 12 of 12 such stops printed one before run_node waited
+        log = tmp_path / ('twin%d.log' % attempt)
+        twin = node_processes.start('hesa_twin_pkg', 'twin_node', name='twin', log_path=log,
+                                    ros_args=['-p', 'sample_rate_hz:=10000.0'])
+        run = wait_for_service(ros_node.node, RunExcitation, '/hesa/twin/run_excitation')
+        flood = call(ros_node.executor, run, RunExcitation.Request(
+            duty_cycle=DutyCycle(name='C6'), periods=0, real_time_factor=1000.0))
+        assert flood.error_code == RunExcitation.Response.SUCCESS, flood.message
+        time.sleep(1.0)
+        assert stop_process(twin, sig=signal.SIGTERM, grace_s=10.0) == 0, log.read_text()
+        text = log.read_text()
+        assert '[hesa.twin]: shutting down (SIGTERM)' in text, text
+        for bad in ('never retrieved', 'never awaited', 'Traceback', ROSOUT_ON_DEAD_CONTEXT):
+            assert bad not in text, text
 
 
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
