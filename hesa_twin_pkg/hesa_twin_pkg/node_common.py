@@ -39,7 +39,8 @@ def run_node(node_class, args=None, num_threads=4, drain_s=STOP_DRAIN_S):
        most ``drain_s``, then ``STOP_SETTLE_S`` more; a second signal cuts this short;
     4. no callback may start any more: the queued ones are cancelled, the running ones get
        ``STOP_QUIESCE_S`` to return (a timer publishing a flood, say);
-    5. the node is destroyed, then the context is shut down.
+    5. the node is destroyed, then the context is shut down; if no callback was left
+       running, later signals are ignored while the process exits.
     """
     stop, hurry = threading.Event(), threading.Event()
     received = []
@@ -48,8 +49,9 @@ def run_node(node_class, args=None, num_threads=4, drain_s=STOP_DRAIN_S):
         received.append(signal.Signals(signum).name)
         (hurry if stop.is_set() else stop).set()
 
-    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
-    node = None
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, on_signal)
+    node, quiet = None, False
     try:
         rclpy.init(args=sys.argv if args is None else args,
                    signal_handler_options=SignalHandlerOptions.NO)
@@ -68,15 +70,21 @@ def run_node(node_class, args=None, num_threads=4, drain_s=STOP_DRAIN_S):
                     'a second signal' if hurry.is_set() else '%.0f s' % drain_s))
         except ExternalShutdownException:
             pass
-        if not _quiesce(executor, STOP_QUIESCE_S):
+        quiet = _quiesce(executor, STOP_QUIESCE_S)
+        if not quiet:
             node.get_logger().warning('a callback still runs after %.0f s; destroying the node '
                                       'under it' % STOP_QUIESCE_S)
     finally:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+    if quiet:
+        # nothing runs any more and the exit is short: a late signal (a third Ctrl-C, or a
+        # supervisor's second SIGINT) must not turn it into a death by signal. Python puts
+        # back the default handler, which kills, when it finalizes; SIG_IGN it leaves alone.
+        # A process whose callback still ran keeps the default, so a signal can still end it.
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)
     return 0
 
 

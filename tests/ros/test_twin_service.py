@@ -1,6 +1,7 @@
 """The twin node over real DDS: a separate process, called from this one and from the CLI."""
 
 import math
+import os
 import signal
 import threading
 import time
@@ -102,6 +103,19 @@ def test_a_twin_stopped_while_it_floods_its_topic_exits_without_a_late_callback_
         assert '[hesa.twin]: shutting down (SIGTERM)' in text, text
         for bad in ('never retrieved', 'never awaited', 'Traceback', ROSOUT_ON_DEAD_CONTEXT):
             assert bad not in text, text
+
+
+def test_repeated_signals_still_end_in_a_clean_exit(twin, ros_node):
+    """A second signal cuts the stop short, later ones are ignored: never a death by signal."""
+    wait_for_service(ros_node.node, EvaluateDesign, SERVICE)
+    started = time.monotonic()
+    for _ in range(4):  # with rclpy's handlers the second one killed the node (exit -2)
+        if twin.poll() is not None:
+            break
+        os.killpg(twin.pid, signal.SIGINT)
+        time.sleep(0.2)
+    assert twin.wait(timeout=10.0) == 0, open(twin.log_path).read()
+    assert time.monotonic() - started < 10.0
 
 
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
