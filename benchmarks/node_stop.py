@@ -24,10 +24,7 @@ import tempfile
 import time
 
 from hesa_bringup.domain import isolate
-
-#: What a callback that outlived its node or context prints (one per log line).
-LATE_CALLBACK_MARKERS = ('never retrieved', 'never awaited', 'Traceback',
-                         'Failed to publish log message to rosout')
+from hesa_twin_pkg.node_common import LATE_CALLBACK_MARKERS
 
 
 def one_stop(ros, mode, sig, wait_s, log_path, pythonpath):

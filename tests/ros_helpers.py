@@ -9,12 +9,10 @@ import time
 
 from hesa_bringup.client import DISCOVERY_SETTLE_S
 from hesa_bringup.graph import node_command
+# what a node's stop must never print (hesa_twin_pkg.node_common.run_node), for the tests
+from hesa_twin_pkg.node_common import LATE_CALLBACK_MARKERS, ROSOUT_ON_DEAD_CONTEXT  # noqa: F401
 
 _STARTED = []
-
-#: what rcl writes to stderr when a log line is published on a context already shut down
-#: (a node's stop must never print it: hesa_twin_pkg.node_common.run_node)
-ROSOUT_ON_DEAD_CONTEXT = 'Failed to publish log message to rosout'
 
 
 def start_process(cmd, log_path=None):

@@ -22,8 +22,15 @@ STOP_QUIESCE_S = 2.0
 #: handlers between bytecodes, not inside the executor's wait).
 SPIN_SLICE_S = 0.1
 
+#: What rcl prints when a log line is published on a context already shut down.
+ROSOUT_ON_DEAD_CONTEXT = 'Failed to publish log message to rosout'
+#: What a node's log shows when a callback outlived its node or context (rcl's rosout error,
+#: an unretrieved task exception, a coroutine never awaited, a traceback): an ordered stop
+#: prints none of them (the tests and benchmarks/node_stop.py look for them).
+LATE_CALLBACK_MARKERS = (ROSOUT_ON_DEAD_CONTEXT, 'never retrieved', 'never awaited', 'Traceback')
 
-def run_node(node_class, args=None, num_threads=4, drain_s=STOP_DRAIN_S):
+
+def run_node(node_class, args=None, num_threads=4):
     """
     Spin ``node_class()`` on a multi-threaded executor until SIGINT or SIGTERM; return 0.
 
@@ -36,7 +43,7 @@ def run_node(node_class, args=None, num_threads=4, drain_s=STOP_DRAIN_S):
     2. ``node.on_stop_requested()``, when the node has it, lets it end long work (the
        optimizer cancels its jobs, which answer CANCELLED and keep their finished groups);
     3. the executor keeps serving while ``node.busy()`` (when the node has it) is true, at
-       most ``drain_s``, then ``STOP_SETTLE_S`` more; a second signal cuts this short;
+       most ``STOP_DRAIN_S``, then ``STOP_SETTLE_S`` more; a second signal cuts this short;
     4. no callback may start any more: the queued ones are cancelled, the running ones get
        ``STOP_QUIESCE_S`` to return (a timer publishing a flood, say);
     5. the node is destroyed, then the context is shut down; if no callback was left
@@ -65,9 +72,9 @@ def run_node(node_class, args=None, num_threads=4, drain_s=STOP_DRAIN_S):
             if hasattr(node, 'on_stop_requested'):
                 node.on_stop_requested()
             if not _drain(executor, getattr(node, 'busy', lambda: False),
-                          time.monotonic() + drain_s, hurry):
+                          time.monotonic() + STOP_DRAIN_S, hurry):
                 node.get_logger().warning('work still running after %s; stopping anyway' % (
-                    'a second signal' if hurry.is_set() else '%.0f s' % drain_s))
+                    'a second signal' if hurry.is_set() else '%.0f s' % STOP_DRAIN_S))
         except ExternalShutdownException:
             pass
         quiet = _quiesce(executor, STOP_QUIESCE_S)

@@ -18,8 +18,8 @@ from hesa_twin_pkg.core.parameters import load_parameters
 import numpy as np
 import pytest
 from rclpy.action import ActionClient
-from ros_helpers import call, DISCOVERY_SETTLE_S, ROSOUT_ON_DEAD_CONTEXT, \
-    stop_process, wait_for_service
+from ros_helpers import call, DISCOVERY_SETTLE_S, LATE_CALLBACK_MARKERS, stop_process, \
+    wait_for_service
 
 OPT = '/hesa/optimizer'
 SMALL = {'particles': 6, 'iterations': 4, 'seed': 7}
@@ -208,7 +208,7 @@ def test_a_stop_mid_kfold_answers_cancelled_with_the_reason_and_keeps_finished_g
     assert not pool['complete'] and len(pool['groups']) >= 2
     text = log.read_text()
     assert '[hesa.optimizer]: shutting down (SIGTERM)' in text, text
-    for bad in (ROSOUT_ON_DEAD_CONTEXT, 'never retrieved', 'Traceback', 'failed'):
+    for bad in (*LATE_CALLBACK_MARKERS, 'failed'):
         assert bad not in text, text
 
 

@@ -18,7 +18,7 @@ from hesa_twin_pkg.core.parameters import load_parameters
 from hesa_twin_pkg.topics import EFFICIENCY_QOS, SAMPLES_QOS
 import pytest
 from rclpy.action import ActionClient
-from ros_helpers import call, DISCOVERY_SETTLE_S, ROSOUT_ON_DEAD_CONTEXT, run_cli, \
+from ros_helpers import call, DISCOVERY_SETTLE_S, LATE_CALLBACK_MARKERS, run_cli, \
     start_process, stop_process, wait_for_service
 from std_srvs.srv import Trigger
 
@@ -41,8 +41,8 @@ def graph(tmp_path_factory):
     assert stop_process(twin) == 0 and stop_process(optimizer) == 0
     for log in ('twin.log', 'optimizer.log'):
         text = (tmp / log).read_text()
-        assert ROSOUT_ON_DEAD_CONTEXT not in text, text
-        assert 'never retrieved' not in text and 'Traceback' not in text, text
+        for bad in LATE_CALLBACK_MARKERS:
+            assert bad not in text, text
 
 
 def _spin(ros_node, seconds):

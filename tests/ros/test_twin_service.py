@@ -14,8 +14,8 @@ from hesa_twin_pkg.core.catalogue import STUDY_DUTY_CYCLES
 from hesa_twin_pkg.core.design import design_matrix, design_row
 from hesa_twin_pkg.core.parameters import load_parameters
 import pytest
-from ros_helpers import call, ROSOUT_ON_DEAD_CONTEXT, run_cli, start_process, stop_process, \
-    wait_for_service
+from ros_helpers import call, LATE_CALLBACK_MARKERS, ROSOUT_ON_DEAD_CONTEXT, run_cli, \
+    start_process, stop_process, wait_for_service
 
 SERVICE = '/hesa/twin/evaluate_design'
 
@@ -101,7 +101,7 @@ def test_a_twin_stopped_while_it_floods_its_topic_exits_without_a_late_callback_
         assert stop_process(twin, sig=signal.SIGTERM, grace_s=10.0) == 0, log.read_text()
         text = log.read_text()
         assert '[hesa.twin]: shutting down (SIGTERM)' in text, text
-        for bad in ('never retrieved', 'never awaited', 'Traceback', ROSOUT_ON_DEAD_CONTEXT):
+        for bad in LATE_CALLBACK_MARKERS:
             assert bad not in text, text
 
 
