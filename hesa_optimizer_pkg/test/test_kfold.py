@@ -109,15 +109,80 @@ def test_a_redefined_variant_does_not_resume_its_old_pool(tmp_path, monkeypatch)
     from hesa_optimizer_pkg.core.errors import PoolMismatch
     path = tmp_path / 'p.json'
     run(path, variant='recommended')
-    digest = K.load_pool(path)['run']['swarm_config']
-    assert digest == P.swarm_config_digest('recommended', OPTIONS)
-    run(path, variant='recommended')                       # same definition: resumes
-    # a newer release redefines `recommended` (the same name, another default)
+    record = K.load_pool(path)['run']['swarm_config']
+    assert record == P.config_record(P.resolve_config('recommended', **OPTIONS))
+    _, again = run(path, variant='recommended')            # same definition: resumes
+    assert again.computed_groups == []
+    # a newer release redefines `recommended` (the same name, another value)
     monkeypatch.setitem(P.VARIANTS, 'recommended',
                         replace(P.VARIANTS['recommended'], basin_climbs=2))
-    with pytest.raises(PoolMismatch, match='swarm_config'):
+    with pytest.raises(PoolMismatch, match='swarm_config: basin_climbs'):
         run(path, variant='recommended')
-    assert K.load_pool(path)['run']['swarm_config'] == digest   # the old pool is kept
+    assert K.load_pool(path)['run']['swarm_config'] == record   # the old pool is kept
+
+
+def _rewrite_stored_config(path, change):
+    pool = K.load_pool(path)
+    pool['run']['swarm_config'] = change(pool['run']['swarm_config'])
+    path.write_text(json.dumps(pool))
+
+
+def test_a_pool_written_before_a_field_existed_resumes_only_if_the_field_is_at_its_default(
+        tmp_path):
+    """A release that adds a SwarmConfig field (default: the old behaviour) keeps old pools."""
+    from hesa_optimizer_pkg.core import pso as P
+    from hesa_optimizer_pkg.core.errors import PoolMismatch
+    config = P.resolve_config('recommended', **OPTIONS)
+    default = P.SwarmConfig()
+    at_default = next(n for n in sorted(P.config_record(config))
+                      if getattr(config, n) == getattr(default, n))
+    assert config.surrogate_growth != default.surrogate_growth
+    path = tmp_path / 'p.json'
+    run(path, variant='recommended')
+    _rewrite_stored_config(path, lambda r: {k: v for k, v in r.items() if k != at_default})
+    _, resumed = run(path, variant='recommended')
+    assert resumed.computed_groups == []
+    # the field the variant sets was not in the old release: the old run did not use it
+    _rewrite_stored_config(path, lambda r: {k: v for k, v in r.items()
+                                            if k != 'surrogate_growth'})
+    with pytest.raises(PoolMismatch, match='swarm_config: surrogate_growth'):
+        run(path, variant='recommended')
+    # a field the stored run had and this release does not (removed) differs too
+    _rewrite_stored_config(path, lambda r: {**r, 'surrogate_growth': config.surrogate_growth,
+                                            'a_removed_field': 1})
+    with pytest.raises(PoolMismatch, match='swarm_config: a_removed_field'):
+        run(path, variant='recommended')
+
+
+def test_a_pool_with_the_older_whole_config_digest_resumes_only_on_the_same_config(tmp_path):
+    import hashlib
+    from dataclasses import asdict
+    from hesa_optimizer_pkg.core import pso as P
+    from hesa_optimizer_pkg.core.errors import PoolMismatch
+
+    def digest(config):      # what pools stored before the record: every field, hashed
+        text = json.dumps(asdict(config), sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+    path = tmp_path / 'p.json'
+    run(path, variant='recommended')
+    same = P.resolve_config('recommended', **OPTIONS)
+    _rewrite_stored_config(path, lambda r: digest(same))
+    _, resumed = run(path, variant='recommended')
+    assert resumed.computed_groups == []
+    other = P.resolve_config('recommended', basin_climbs=2, **OPTIONS)
+    _rewrite_stored_config(path, lambda r: digest(other))
+    with pytest.raises(PoolMismatch, match='older release'):
+        run(path, variant='recommended')
+
+
+def test_the_config_digest_ignores_fields_at_their_defaults_and_sees_every_change():
+    from hesa_optimizer_pkg.core import pso as P
+    assert P.config_digest(P.SwarmConfig()) == P.config_digest(
+        P.SwarmConfig(basin_climbs=P.SwarmConfig().basin_climbs))
+    digests = {P.swarm_config_digest(v) for v in P.VARIANTS}
+    assert len(digests) == len(P.VARIANTS)            # every variant is its own run
+    assert P.swarm_config_digest('recommended', {'basin_climbs': 2}) != \
+        P.swarm_config_digest('recommended')
 
 
 def test_in_memory_run_and_budget():

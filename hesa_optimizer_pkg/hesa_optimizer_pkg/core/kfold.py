@@ -32,7 +32,7 @@ import os
 from pathlib import Path
 import tempfile
 import time
-from typing import Callable, Dict, Mapping, Optional, Sequence
+from typing import Callable, Dict, List, Mapping, Optional, Sequence
 
 import numpy as np
 import pandas as pd
@@ -40,7 +40,7 @@ import pandas as pd
 from .errors import Cancelled, PoolCorrupt, PoolMismatch
 from .landscapes import read_sweep
 from .oracle import CountingOracle, CycleOracle, cycles_array
-from .pso import check_objective, hi_pso, swarm_config_digest
+from .pso import check_objective, config_differences, config_record, hi_pso, resolve_config
 from .results import KFoldChoice, KFoldGroup, KFoldResult, KFoldTest
 from .twin import robust_designs, study_cycles, sweep_path
 
@@ -179,9 +179,10 @@ def _run_settings(evaluator, cycles, seed, variant, budget, optimizer_options, l
         'parameters_fingerprint': None if params is None else params.fingerprint(),
         'budget': None if budget is None else int(budget),
         'optimizer_options': {k: _py(v) for k, v in sorted((optimizer_options or {}).items())},
-        # the variant's resolved swarm configuration: a variant redefined by a newer release
-        # (the same name, other defaults) must not resume a pool computed by the old one
-        'swarm_config': swarm_config_digest(variant, optimizer_options),
+        # the variant's resolved swarm configuration, every field: a variant redefined by a
+        # newer release (the same name, other values) must not resume a pool computed by the
+        # old one, while a field added since (at its default) does not stop a resume
+        'swarm_config': config_record(resolve_config(variant, **dict(optimizer_options or {}))),
         'cycles': _cycle_dict(cycles), 'space': space.describe(),
         'damping_bound_ns_per_m': float(evaluator.damping_bound),
         'loop_samples': int(loop_samples),
@@ -190,6 +191,18 @@ def _run_settings(evaluator, cycles, seed, variant, budget, optimizer_options, l
         'twin_code': getattr(evaluator, 'code_fingerprint', lambda: '')(),
     }
     return json.loads(json.dumps(settings, allow_nan=False, default=str))
+
+
+def _changed_settings(stored, settings, variant, optimizer_options) -> List[str]:
+    """Name the settings in which a stored pool's run differs from this one (none: resume)."""
+    stored = stored if isinstance(stored, dict) else {}
+    changed = [k for k in sorted(set(settings) | set(stored))
+               if k != 'swarm_config' and stored.get(k) != settings.get(k)]
+    config = resolve_config(variant, **dict(optimizer_options or {}))
+    fields_changed = config_differences(stored.get('swarm_config'), config)
+    if fields_changed:
+        changed.append('swarm_config: ' + ', '.join(fields_changed))
+    return sorted(changed)
 
 
 def _learn_group(evaluator, cycles, names, k, seed_seq, variant, budget, optimizer_options,
@@ -270,9 +283,8 @@ def kfold_learning(evaluator, pool_path=None, *, cycles: Optional[Mapping[str, o
     pool = None
     if path is not None and resume and path.exists():
         pool = load_pool(path, keep_aside=True)
-        if pool.get('run') != settings:
-            changed = sorted(k for k in set(settings) | set(pool.get('run') or {})
-                             if (pool.get('run') or {}).get(k) != settings.get(k))
+        changed = _changed_settings(pool.get('run'), settings, variant, optimizer_options)
+        if changed:
             raise PoolMismatch(f'{path} holds a run with other settings ({", ".join(changed)}); '
                                'use another run name or path, or resume=False')
     if pool is None:

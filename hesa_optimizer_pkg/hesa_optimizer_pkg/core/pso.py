@@ -33,7 +33,7 @@ exception raised inside it propagates unchanged.  Results: :mod:`.results`.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass, fields, replace
 import hashlib
 import json
 import math
@@ -60,7 +60,13 @@ MAX_ITERATIONS = 100_000
 
 @dataclass(frozen=True)
 class SwarmConfig:
-    """Swarm parameters.  Presets in :data:`VARIANTS`; override any field."""
+    """
+    Swarm parameters.  Presets in :data:`VARIANTS`; override any field.
+
+    A field added later must default to the behaviour before it, and a default is never
+    changed: the older variants kept for comparison, and memory pools written before the
+    field (:func:`config_differences`), rely on that.
+    """
 
     n_particles: int = 20
     #: swarm updates after the initial swarm (iterations 0..n are evaluated);
@@ -397,10 +403,48 @@ VARIANTS['recommended-v20'] = replace(VARIANTS['recommended-v19'], surrogate_pic
 VARIANTS['recommended'] = replace(VARIANTS['recommended-v20'], surrogate_growth=0.25)
 
 
+def config_digest(config: SwarmConfig) -> str:
+    """
+    Short digest of a configuration's fields that differ from their dataclass defaults.
+
+    Every field added so far defaults to the behaviour before it (the older variants kept
+    for comparison rely on that), so a release that adds a field leaves the digest of every
+    existing configuration unchanged.  It names derived memory-pool files; whether a pool
+    resumes is decided field by field (:func:`config_differences`).
+    """
+    changed = {f.name: getattr(config, f.name) for f in fields(config)
+               if getattr(config, f.name) != f.default}
+    return hashlib.sha256(json.dumps(changed, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def config_record(config: SwarmConfig) -> dict:
+    """Every field of a resolved configuration, as stored in a memory pool's run settings."""
+    return json.loads(json.dumps(asdict(config)))
+
+
+def config_differences(stored, config: SwarmConfig) -> List[str]:
+    """
+    Name the fields in which a stored configuration differs from ``config`` (none: same run).
+
+    ``stored`` is a :func:`config_record` (a field it lacks was added later and counts as
+    its default; a field it has that ``config`` lacks was removed and differs) or, from
+    pools written before the record, a digest of every field, which matches only a
+    configuration with exactly the same fields and values.
+    """
+    current = config_record(config)
+    if isinstance(stored, str):
+        legacy = hashlib.sha256(json.dumps(asdict(config), sort_keys=True).encode())
+        return [] if stored == legacy.hexdigest()[:16] else ['(digest of an older release)']
+    if not isinstance(stored, Mapping):
+        return ['(not a configuration record)']
+    defaults = config_record(type(config)())
+    return [n for n in sorted(set(stored) | set(current))
+            if n not in current or stored.get(n, defaults[n]) != current[n]]
+
+
 def swarm_config_digest(variant: str = 'improved', overrides: Optional[Mapping] = None) -> str:
     """Short digest of a variant's resolved configuration (what a run actually uses)."""
-    cfg = asdict(resolve_config(variant, **dict(overrides or {})))
-    return hashlib.sha256(json.dumps(cfg, sort_keys=True).encode()).hexdigest()[:16]
+    return config_digest(resolve_config(variant, **dict(overrides or {})))
 
 
 def make_rng(rng=None, seed=None) -> np.random.Generator:
