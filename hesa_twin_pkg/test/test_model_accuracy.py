@@ -1,11 +1,20 @@
 """Accuracy against an independent solve_ivp reference (tests/twin/twin_reference.py)."""
 
+from concurrent.futures import ProcessPoolExecutor
+import multiprocessing
+import os
+
 from hesa_twin_pkg.core.batch import evaluate
 from hesa_twin_pkg.core.design import design_row
 from hesa_twin_pkg.core.model import simulate, simulate_periodic
 import numpy as np
 import pytest
 from twin_reference import Reference
+
+
+def _reference_metrics(args):
+    params, row, amplitude_m, frequency_hz = args
+    return Reference(params, row, amplitude_m, frequency_hz).metrics()
 
 
 @pytest.mark.timeout(600)
@@ -15,11 +24,18 @@ def test_eta_r_and_c_pk_match_reference_20_designs_6_cycles(params, cycles,
     rows = np.vstack([design_row(params)[None], random_valid_designs])
     res = evaluate(params, rows, cycles)
     assert res.valid.all()
+    # the 126 reference solves are independent: one process per core (the suite runs the
+    # tests one at a time, so the other core is otherwise idle here); spawned, so that no
+    # thread or lock of the test process is copied into them
+    jobs = [(params, row, c.amplitude_m, c.frequency_hz) for row in rows for c in cycles]
+    with ProcessPoolExecutor(max_workers=max(1, min(4, os.cpu_count() or 1)),
+                             mp_context=multiprocessing.get_context('spawn')) as pool:
+        refs = iter(list(pool.map(_reference_metrics, jobs, chunksize=4)))
     worst_eta = 0.0
     worst_cpk = 0.0
     for i, row in enumerate(rows):
         for j, c in enumerate(cycles):
-            ref = Reference(params, row, c.amplitude_m, c.frequency_hz).metrics()
+            ref = next(refs)
             d_eta = abs(res.eta_r[i, j] - ref['eta_r'])
             d_cpk = abs(res.c_pk_ns_per_m[i, j] / ref['c_pk'] - 1.0)
             worst_eta = max(worst_eta, d_eta)

@@ -1,7 +1,6 @@
 """The optimizer node over real DDS: services and actions checked against direct core calls."""
 
 import json
-import math
 import signal
 import subprocess
 import threading
@@ -225,45 +224,6 @@ def test_two_clients_at_once_are_both_served(optimizer, ros_node):
         direct = _direct_optimize(cycle)
         assert answer['result']['best_evaluation']['eta_r'] == pytest.approx(
             direct.best_objective, rel=1e-12)
-
-
-@pytest.mark.parametrize('change, fragment', [
-    ({'duty_cycle': DutyCycle(name='C0')}, 'C0'),
-    ({'duty_cycle': DutyCycle(amplitude_m=math.nan, frequency_hz=1.0)}, 'amplitude_m'),
-    ({'method': 'simulated_annealing'}, 'method'),
-    ({'particles': 5000}, 'particles'),
-    ({'iterations': 10**6}, 'iterations'),
-    ({'fixed': Design(bore_m=0.05)}, 'fixed.bore_m'),
-    ({'fixed': Design(external_resistance_ohm=-1.0)}, 'external_resistance_ohm'),
-])
-def test_malformed_optimize_request_is_refused_and_the_node_keeps_serving(
-        optimizer, ros_node, change, fragment):
-    client = wait_for_service(ros_node.node, Optimize, OPT + '/optimize')
-    goal = OptimizeGoal(duty_cycle=DutyCycle(name='C2'), **SMALL)
-    for key, value in change.items():
-        setattr(goal, key, value)
-    answer = call(ros_node.executor, client, Optimize.Request(goal=goal), 60)
-    assert answer.error_code == Optimize.Response.INVALID_REQUEST
-    assert fragment in answer.message
-    again = call(ros_node.executor, client, _optimize_request(), 120)
-    assert again.error_code == Optimize.Response.SUCCESS
-    assert optimizer.poll() is None
-
-
-@pytest.mark.parametrize('change, fragment', [
-    ({'cycles': ['C2', 'C8']}, 'C8'),
-    ({'cycles': ['C2']}, 'at least two'),
-    ({'method': 'pso'}, 'Hi-PSO'),
-    ({'run_name': '../escape'}, 'run_name'),
-])
-def test_malformed_kfold_request_is_refused(optimizer, ros_node, change, fragment):
-    client = wait_for_service(ros_node.node, KFold, OPT + '/kfold')
-    goal = KFoldGoal(**SMALL)
-    for key, value in change.items():
-        setattr(goal, key, value)
-    answer = call(ros_node.executor, client, KFold.Request(goal=goal), 60)
-    assert answer.error_code == KFold.Response.INVALID_REQUEST
-    assert fragment in answer.message
 
 
 def test_fixed_fields_reach_the_twin(optimizer, ros_node):

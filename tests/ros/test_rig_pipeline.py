@@ -52,6 +52,19 @@ def spin_for(ros_node, seconds, until=None):
     return until is None
 
 
+def until_quiet(received, log_path, text, quiet_s=1.0):
+    """Return a spin_for predicate: ``text`` is in the log and ``received`` has stopped growing."""
+    last = {'n': -1, 't': time.monotonic()}
+
+    def done():
+        now = time.monotonic()
+        if len(received) != last['n']:
+            last.update(n=len(received), t=now)
+            return False
+        return now - last['t'] >= quiet_s and text in log_path.read_text(errors='replace')
+    return done
+
+
 def start_recorder(tmp_path, bag, *extra):
     log = tmp_path / 'record.log'
     proc = start_process(['hesa', 'record', '--output', str(bag), *extra], log)
@@ -278,10 +291,12 @@ def test_tracking_twin_follows_the_emulator(node_processes, ros_node, tmp_path):
     recorder, record_log = start_recorder(tmp_path, bag_path)
     answer = call(ros_node.executor, client, sine(0.01, 1.0, 7))
     assert answer.error_code == StartRigTest.Response.SUCCESS, answer.message
-    spin_for(ros_node, 60.0, lambda: len(periods) >= 6)
-    spin_for(ros_node, 1.0)
+    # the run is over once the rig has every sample acknowledged and the twin has been
+    # quiet for a second (it tracks a little behind the rig)
+    assert spin_for(ros_node, 60.0, until_quiet(samples, tmp_path / 'rig.log',
+                                                'all acknowledged')), \
+        (tmp_path / 'rig.log').read_text()
     assert len(periods) >= 5, (tmp_path / 'twin.log').read_text()
-    wait_log(tmp_path / 'rig.log', 'all acknowledged', timeout_s=60.0)
     assert stop_process(recorder) == 0, record_log.read_text()
     assert [p.period_index for p in periods] == list(range(len(periods)))
     assert all(p.run_id == answer.run_id for p in periods)
