@@ -1,5 +1,9 @@
 """Synthetic problems for the optimizer tests (no twin needed)."""
 
+from concurrent.futures import ProcessPoolExecutor
+import multiprocessing
+import os
+
 from hesa_optimizer_pkg.core import oracle as orc
 from hesa_optimizer_pkg.core import pso as P
 from hesa_optimizer_pkg.core.space import LearningSpace, study_space, VARIABLES
@@ -68,8 +72,21 @@ class SyntheticEvaluator:
         return z, c * a * 2 * np.pi * f * np.cos(2 * np.pi * f * t)
 
 
-def hits_at_budget(table, variant, seeds=range(10), budget=826, **overrides):
-    """Count the seeded Hi-PSO runs whose best design at ``budget`` is column 0's optimum."""
+_WORKERS = None
+
+
+def _workers():
+    """Worker processes for the seeded runs: one per core, at most two, started once."""
+    global _WORKERS
+    if _WORKERS is None:
+        n = min(2, os.cpu_count() or 1)
+        # spawned: nothing of the test process (its threads, its locks) is copied into them
+        _WORKERS = ProcessPoolExecutor(n, mp_context=multiprocessing.get_context('spawn')) \
+            if n > 1 else False
+    return _WORKERS
+
+
+def _count_hits(table, variant, seeds, budget, overrides):
     k_opt, _ = table.optimum(0)
     hits = 0
     for seed in seeds:
@@ -77,3 +94,19 @@ def hits_at_budget(table, variant, seeds=range(10), budget=826, **overrides):
         P.hi_pso(oracle, variant=variant, seed=seed, **overrides)
         hits += oracle.best_at(budget).key == k_opt
     return hits
+
+
+def hits_at_budget(table, variant, seeds=range(10), budget=826, **overrides):
+    """
+    Count the seeded Hi-PSO runs whose best design at ``budget`` is column 0's optimum.
+
+    Each run depends on its seed only, so the seeds are split between the worker processes
+    (the count is the same as one process's).
+    """
+    seeds = list(seeds)
+    workers = _workers()
+    if not workers or len(seeds) < 2:
+        return _count_hits(table, variant, seeds, budget, overrides)
+    halves = [seeds[0::2], seeds[1::2]]
+    return sum(workers.map(_count_hits, [table] * 2, [variant] * 2, halves, [budget] * 2,
+                           [overrides] * 2))
