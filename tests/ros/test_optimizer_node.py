@@ -15,13 +15,11 @@ from hesa_optimizer_pkg.jobs import make_evaluator, run_optimize
 from hesa_twin_pkg.core.catalogue import STUDY_DUTY_CYCLES
 from hesa_twin_pkg.core.parameters import load_parameters
 import numpy as np
+from optimizer_goals import OPT, optimize_request, SMALL
 import pytest
 from rclpy.action import ActionClient
 from ros_helpers import call, DISCOVERY_SETTLE_S, LATE_CALLBACK_MARKERS, stop_process, \
     wait_for_service
-
-OPT = '/hesa/optimizer'
-SMALL = {'particles': 6, 'iterations': 4, 'seed': 7}
 
 
 @pytest.fixture
@@ -37,11 +35,6 @@ def twin(node_processes, tmp_path):
                                 log_path=tmp_path / 'twin.log')
 
 
-def _optimize_request(cycle='C2', method='hi_pso', **kw):
-    goal = OptimizeGoal(duty_cycle=DutyCycle(name=cycle), method=method, **{**SMALL, **kw})
-    return Optimize.Request(goal=goal)
-
-
 def _direct_optimize(cycle='C2', method='hi_pso', **kw):
     kw = {**SMALL, **kw}
     return run_optimize(make_evaluator(load_parameters()), STUDY_DUTY_CYCLES[cycle], method,
@@ -55,7 +48,7 @@ def _design_values(d):
 @pytest.mark.parametrize('method', ['hi_pso', 'hi_pso_standard', 'hi_pso_improved', 'pso'])
 def test_optimize_service_equals_the_core(optimizer, ros_node, method):
     client = wait_for_service(ros_node.node, Optimize, OPT + '/optimize')
-    answer = call(ros_node.executor, client, _optimize_request(method=method), 300)
+    answer = call(ros_node.executor, client, optimize_request(method=method), 300)
     assert answer.error_code == Optimize.Response.SUCCESS, answer.message
     direct = _direct_optimize(method=method)
     r = answer.result
@@ -153,7 +146,7 @@ def test_cancelling_a_kfold_action_stops_it_promptly(optimizer, ros_node, twin):
                   EvaluateDesign.Request(duty_cycle=DutyCycle(name='C1')), 60)
     assert answer.error_code == EvaluateDesign.Response.SUCCESS
     optimize = wait_for_service(ros_node.node, Optimize, OPT + '/optimize')
-    other = call(ros_node.executor, optimize, _optimize_request(), 120)
+    other = call(ros_node.executor, optimize, optimize_request(), 120)
     assert other.error_code == Optimize.Response.SUCCESS, other.message
     assert not result.done()
 
@@ -182,8 +175,8 @@ def test_a_stop_mid_kfold_answers_cancelled_with_the_reason_and_keeps_finished_g
     runner.spin_until(lambda: runner.feedback and runner.feedback[-1].feedback.progress.group
                       >= 3, 180.0)  # groups 1 and 2 are in the pool
     optimize = wait_for_service(ros_node.node, Optimize, OPT + '/optimize')
-    service = optimize.call_async(_optimize_request(method='pso', particles=300,
-                                                    iterations=1000))
+    service = optimize.call_async(optimize_request(method='pso', particles=300,
+                                                   iterations=1000))
     runner.spin_until(lambda: any(p.job == 'optimize' for p in runner.progress), 60.0)
 
     stopped = {}
@@ -229,7 +222,7 @@ def test_two_clients_at_once_are_both_served(optimizer, ros_node):
 def test_fixed_fields_reach_the_twin(optimizer, ros_node):
     client = wait_for_service(ros_node.node, Optimize, OPT + '/optimize')
     answer = call(ros_node.executor, client,
-                  _optimize_request(fixed=Design(external_resistance_ohm=35.0)), 120)
+                  optimize_request(fixed=Design(external_resistance_ohm=35.0)), 120)
     assert answer.error_code == Optimize.Response.SUCCESS, answer.message
     assert answer.result.best_design.external_resistance_ohm == 35.0
     direct = run_optimize(make_evaluator(load_parameters(), {'external_resistance_ohm': 35.0}),
@@ -249,7 +242,7 @@ def test_an_evaluate_call_is_answered_during_a_long_service_job(optimizer, twin,
     answer = call(ros_node.executor, evaluate,
                   EvaluateDesign.Request(duty_cycle=DutyCycle(name='C2')), 60)
     assert answer.error_code == EvaluateDesign.Response.SUCCESS
-    quick = call(ros_node.executor, optimize, _optimize_request(), 120)
+    quick = call(ros_node.executor, optimize, optimize_request(), 120)
     assert quick.error_code == Optimize.Response.SUCCESS
     assert not future.done(), 'the k-fold job should still be running'
     done.set()

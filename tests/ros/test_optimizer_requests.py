@@ -10,16 +10,9 @@ import math
 
 from hesa_msgs.msg import Design, DutyCycle, KFoldGoal, OptimizeGoal
 from hesa_msgs.srv import KFold, Optimize
+from optimizer_goals import OPT, optimize_request, SMALL
 import pytest
 from ros_helpers import call, NodeProcesses, wait_for_service
-
-OPT = '/hesa/optimizer'
-SMALL = {'particles': 6, 'iterations': 4, 'seed': 7}
-
-
-def _optimize_request(cycle='C2', method='hi_pso', **kw):
-    goal = OptimizeGoal(duty_cycle=DutyCycle(name=cycle), method=method, **{**SMALL, **kw})
-    return Optimize.Request(goal=goal)
 
 
 @pytest.fixture(scope='module')
@@ -53,7 +46,7 @@ def test_malformed_optimize_request_is_refused_and_the_node_keeps_serving(
     answer = call(ros_node.executor, client, Optimize.Request(goal=goal), 60)
     assert answer.error_code == Optimize.Response.INVALID_REQUEST
     assert fragment in answer.message
-    again = call(ros_node.executor, client, _optimize_request(), 120)
+    again = call(ros_node.executor, client, optimize_request(), 120)
     assert again.error_code == Optimize.Response.SUCCESS
     assert served_optimizer.poll() is None
 

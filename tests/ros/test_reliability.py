@@ -16,6 +16,7 @@ from hesa_optimizer_pkg.jobs import make_evaluator, run_optimize
 from hesa_twin_pkg.core.catalogue import STUDY_DUTY_CYCLES
 from hesa_twin_pkg.core.parameters import load_parameters
 from hesa_twin_pkg.topics import EFFICIENCY_QOS, SAMPLES_QOS
+from optimizer_goals import OPT
 import pytest
 from rclpy.action import ActionClient
 from ros_helpers import call, DISCOVERY_SETTLE_S, LATE_CALLBACK_MARKERS, run_cli, \
@@ -23,7 +24,6 @@ from ros_helpers import call, DISCOVERY_SETTLE_S, LATE_CALLBACK_MARKERS, run_cli
 from std_srvs.srv import Trigger
 
 TWIN = '/hesa/twin'
-OPT = '/hesa/optimizer'
 LOW = DutyCycle(amplitude_m=0.01, frequency_hz=1e-5)  # 12.5 million steps per period
 
 
