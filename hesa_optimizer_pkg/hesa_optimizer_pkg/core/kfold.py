@@ -193,13 +193,12 @@ def _run_settings(evaluator, cycles, seed, variant, budget, optimizer_options, l
     return json.loads(json.dumps(settings, allow_nan=False, default=str))
 
 
-def _changed_settings(stored, settings, variant, optimizer_options) -> List[str]:
+def _changed_settings(stored, settings) -> List[str]:
     """Name the settings in which a stored pool's run differs from this one (none: resume)."""
     stored = stored if isinstance(stored, dict) else {}
     changed = [k for k in sorted(set(settings) | set(stored))
                if k != 'swarm_config' and stored.get(k) != settings.get(k)]
-    config = resolve_config(variant, **dict(optimizer_options or {}))
-    fields_changed = config_differences(stored.get('swarm_config'), config)
+    fields_changed = config_differences(stored.get('swarm_config'), settings['swarm_config'])
     if fields_changed:
         changed.append('swarm_config: ' + ', '.join(fields_changed))
     return sorted(changed)
@@ -283,7 +282,7 @@ def kfold_learning(evaluator, pool_path=None, *, cycles: Optional[Mapping[str, o
     pool = None
     if path is not None and resume and path.exists():
         pool = load_pool(path, keep_aside=True)
-        changed = _changed_settings(pool.get('run'), settings, variant, optimizer_options)
+        changed = _changed_settings(pool.get('run'), settings)
         if changed:
             raise PoolMismatch(f'{path} holds a run with other settings ({", ".join(changed)}); '
                                'use another run name or path, or resume=False')

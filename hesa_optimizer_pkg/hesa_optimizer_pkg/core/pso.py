@@ -422,22 +422,21 @@ def config_record(config: SwarmConfig) -> dict:
     return json.loads(json.dumps(asdict(config)))
 
 
-def config_differences(stored, config: SwarmConfig) -> List[str]:
+def config_differences(stored, current: Mapping) -> List[str]:
     """
-    Name the fields in which a stored configuration differs from ``config`` (none: same run).
+    Name the fields in which a stored configuration differs from ``current`` (none: same run).
 
-    ``stored`` is a :func:`config_record` (a field it lacks was added later and counts as
-    its default; a field it has that ``config`` lacks was removed and differs) or, from
-    pools written before the record, a digest of every field, which matches only a
-    configuration with exactly the same fields and values.
+    Both are :func:`config_record` s; a field ``stored`` lacks was added later and counts as
+    its default, a field it has that ``current`` lacks was removed and differs.  ``stored``
+    may also be, from pools written before the record, a digest of every field, which
+    matches only a configuration with exactly the same fields and values.
     """
-    current = config_record(config)
     if isinstance(stored, str):
-        legacy = hashlib.sha256(json.dumps(asdict(config), sort_keys=True).encode())
+        legacy = hashlib.sha256(json.dumps(dict(current), sort_keys=True).encode())
         return [] if stored == legacy.hexdigest()[:16] else ['(digest of an older release)']
     if not isinstance(stored, Mapping):
         return ['(not a configuration record)']
-    defaults = config_record(type(config)())
+    defaults = config_record(SwarmConfig())
     return [n for n in sorted(set(stored) | set(current))
             if n not in current or stored.get(n, defaults[n]) != current[n]]
 
