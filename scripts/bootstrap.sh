@@ -21,7 +21,8 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 LOCK="$ROOT/requirements.lock"
 PYTHON="${HESA_PYTHON:-python3}"
-PACKAGES=(hesa_msgs hesa_twin_pkg hesa_optimizer_pkg hesa_rig_pkg hesa_viewer_pkg hesa_bringup)
+# the workspace's packages; the interfaces (hesa_msgs) are built apart, below
+WORKSPACE_PACKAGES=(hesa_twin_pkg hesa_optimizer_pkg hesa_rig_pkg hesa_viewer_pkg hesa_bringup)
 
 log() { printf '[bootstrap] %s\n' "$*" >&2; }
 die() { printf '[bootstrap] error: %s\n' "$*" >&2; exit 1; }
@@ -117,12 +118,56 @@ ln -sfn "$ENV_DIR" "$ROOT/.venv"
 # shellcheck source=scripts/env.sh
 source "$ROOT/scripts/env.sh" --no-workspace
 
+# hesa_msgs, the one CMake package, takes most of a build (70-110 s here). It is built once per
+# environment and interface content, from a copy of its files, into the environment's folder
+# (outside the clone, like the environment), and the workspace overlays that install: a fresh
+# clone of the same interfaces reuses it. The workspace builds the Python packages only.
+cd "$ROOT"
+msgs_key="$(git ls-files -co --exclude-standard -- hesa_msgs | sort | xargs -r sha1sum \
+  | sha1sum | cut -c1-16)"
+MSGS_DIR="$ENV_DIR/hesa-msgs-$msgs_key"
+
+build_msgs() {
+  # Under a lock: two bootstraps at once (two clones) build it once. The folder is only used
+  # once its stamp exists, so an interrupted build is redone, not half-used.
+  exec 9>"$ENV_DIR/.hesa-msgs.lock"
+  flock 9
+  if [[ "${HESA_FORCE_BUILD:-0}" != 1 && -f "$MSGS_DIR/.hesa-msgs-complete" ]]; then
+    exec 9>&-
+    return
+  fi
+  log "building the interfaces (hesa_msgs) into $MSGS_DIR"
+  local start
+  start=$(date +%s)
+  rm -rf "$MSGS_DIR"
+  mkdir -p "$MSGS_DIR/src"
+  git ls-files -co --exclude-standard -z -- hesa_msgs | xargs -0 cp --parents -t "$MSGS_DIR/src"
+  if ! (cd "$MSGS_DIR" && colcon --log-base log build --base-paths src \
+      --event-handlers console_direct- console_start_end- \
+      --cmake-args -DBUILD_TESTING=OFF -Wno-dev) > "$MSGS_DIR/hesa-build.out" 2>&1; then
+    tail -n 60 "$MSGS_DIR/hesa-build.out" >&2
+    die "hesa_msgs build failed (full output: $MSGS_DIR/hesa-build.out)"
+  fi
+  rm -rf "$MSGS_DIR/build"      # the installed files are copies; the build tree is not needed
+  date -u +%FT%TZ > "$MSGS_DIR/.hesa-msgs-complete"
+  exec 9>&-
+  log "interfaces built in $(( $(date +%s) - start )) s"
+}
+build_msgs
+# scripts/env.sh sources this prefix before the workspace's own
+mkdir -p install
+echo "$MSGS_DIR/install" > install/.hesa-msgs-prefix.tmp
+mv -f install/.hesa-msgs-prefix.tmp install/.hesa-msgs-prefix
+set +u
+# shellcheck disable=SC1091
+source "$MSGS_DIR/install/local_setup.bash"
+set -u
+
 # Build only when something colcon installs changed since the last build (a colcon no-op still
 # costs seconds). With --symlink-install the Python modules are linked, not copied, so edits to
 # <pkg>/<pkg>/**.py need no rebuild; interfaces, setup files, resources and data files do.
-cd "$ROOT"
 # (the environment's path is part of it: installed scripts name its python in their shebang)
-build_key="$( { echo "$key $ENV_DIR"; git ls-files -co --exclude-standard -- "${PACKAGES[@]}" \
+build_key="$( { echo "$key $ENV_DIR $MSGS_DIR"; git ls-files -co --exclude-standard -- "${WORKSPACE_PACKAGES[@]}" \
   | grep -Ev '^hesa_[a-z_]+/hesa_[a-z_]+/.*\.py$' | sort | xargs -r sha1sum; } \
   | sha1sum | cut -c1-16)"
 if [[ "${HESA_FORCE_BUILD:-0}" != 1 && -f install/.hesa-build-key \
@@ -133,7 +178,10 @@ fi
 log "building the workspace (colcon)"
 mkdir -p log
 start=$(date +%s)
-if ! colcon --log-base log build --symlink-install --base-paths "${PACKAGES[@]}" \
+# a workspace built before the interfaces moved out holds its own hesa_msgs, which would
+# shadow the shared one
+rm -rf build/hesa_msgs install/hesa_msgs
+if ! colcon --log-base log build --symlink-install --base-paths "${WORKSPACE_PACKAGES[@]}" \
     --event-handlers console_direct- console_start_end- \
     --cmake-args -DBUILD_TESTING=OFF -Wno-dev > log/hesa-build.out 2>&1; then
   tail -n 60 log/hesa-build.out >&2

@@ -38,9 +38,18 @@ else
   fi
 fi
 export PYTHONUNBUFFERED=1
-if [[ "${1:-}" != --no-workspace && -f "$_hesa_root/install/local_setup.bash" ]]; then
-  # shellcheck disable=SC1091
-  source "$_hesa_root/install/local_setup.bash"
+if [[ "${1:-}" != --no-workspace ]]; then
+  # the interfaces, built once per environment outside the clone (scripts/bootstrap.sh)
+  if [[ -f "$_hesa_root/install/.hesa-msgs-prefix" ]]; then
+    _hesa_msgs="$(cat "$_hesa_root/install/.hesa-msgs-prefix")"
+    # shellcheck disable=SC1091
+    [[ -f "$_hesa_msgs/local_setup.bash" ]] && source "$_hesa_msgs/local_setup.bash"
+    unset _hesa_msgs
+  fi
+  if [[ -f "$_hesa_root/install/local_setup.bash" ]]; then
+    # shellcheck disable=SC1091
+    source "$_hesa_root/install/local_setup.bash"
+  fi
 fi
 [[ -n "$_hesa_nounset" ]] && set -u
 unset _hesa_root _hesa_env _hesa_nounset
