@@ -211,6 +211,10 @@ HI_PSO_METHODS = {
     'try-peak-edge-s64': ('recommended-v13', {'peak_at_box_edge': True, 'peak_sample': 64}),
     'try-peak-edge-no-survey': ('recommended-v13', {'peak_at_box_edge': True,
                                                     'peak_skips_survey': True}),
+    # thirtieth round (docs/optimizer.md): secant steps in the boundary searches became
+    # `recommended`
+    'recommended-v21': ('recommended-v21', {}),
+    'try-secant': ('recommended-v21', {'boundary_secant': True}),
 }
 MAIN_METHODS = ('recommended', 'hi-pso-improved', 'hi-pso-study', 'pso', 'scipy-de',
                 'pymoo-pso', 'optuna-tpe', 'random')

@@ -110,7 +110,11 @@ CASES = (
     ('surrogate-small', 'hi-pso', 'recommended-v20', 250, {'n_particles': 6}),
     # recorded when the surrogate's geometric schedule became part of `recommended`
     # (2026-12-23, twenty-fifth round); short runs are v20's, so a long one
-    ('growth-long', 'hi-pso', 'recommended', 3000, {}),
+    ('growth-long', 'hi-pso', 'recommended-v21', 3000, {}),
+    # recorded when secant steps in the boundary searches became part of `recommended`
+    # (2026-12-24, thirtieth round)
+    ('secant-budget', 'hi-pso', 'recommended', 400, {}),
+    ('secant-long', 'hi-pso', 'recommended', 3000, {}),
 )
 SEEDS = (0, 1, 7)
 

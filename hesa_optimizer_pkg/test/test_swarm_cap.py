@@ -78,7 +78,9 @@ VARIANT_STEPS = [
     ('recommended-v19', 'recommended-v18', {'peak_beside_boundary': True},
      {'peak_beside_boundary': False}),
     ('recommended-v20', 'recommended-v19', {'surrogate_picks': 4}, {'surrogate_picks': 0}),
-    ('recommended', 'recommended-v20', {'surrogate_growth': 0.25}, {'surrogate_growth': 0.0}),
+    ('recommended-v21', 'recommended-v20', {'surrogate_growth': 0.25},
+     {'surrogate_growth': 0.0}),
+    ('recommended', 'recommended-v21', {'boundary_secant': True}, {'boundary_secant': False}),
 ]
 
 

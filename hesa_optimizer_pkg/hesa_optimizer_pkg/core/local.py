@@ -22,10 +22,16 @@ from .results import StopReason
 __all__ = ['boundary_search', 'bisect_boundary', 'LocalPhases']
 
 
-def boundary_search(t0: int, d: int, n: int, feas: Callable[[int], Tuple[bool, bool]]):
+def boundary_search(t0: int, d: int, n: int, feas: Callable[[int], Tuple[bool, bool]],
+                    violation: Optional[Callable[[int], float]] = None):
     """Last feasible index from t0 along direction d of a line of n candidates.
 
     Gallop (steps 1, 2, 4, ...) then bisect, with ``feas(t) -> (evaluated, feasible)``.
+    ``violation(t)``: the size of the violation at an evaluated t (inf: invalid); with it,
+    once two infeasible indices with finite violations are known the next index is where
+    the straight line through them crosses zero (a secant), not the next gallop step or
+    the middle; a step that does not halve the bracket is followed by a plain bisection.
+    Every answer is still checked by evaluation: a feasible index next to an infeasible one.
     Returns (ok, index or None); ok False when an evaluation was refused (budget spent).
     """
     ok, f0 = feas(t0)
@@ -51,10 +57,14 @@ def boundary_search(t0: int, d: int, n: int, feas: Callable[[int], Tuple[bool, b
             else:
                 bad = t
                 break
+        prev = None
     else:                                    # pull back until feasible
-        bad, good = t0, None
+        bad, good, prev = t0, None, None
         while True:
             t = bad - d * step
+            guess = _secant(prev, bad, d, violation)
+            if guess is not None:
+                t = guess
             if not 0 <= t < n:
                 t = 0 if d > 0 else n - 1
                 if t == bad:
@@ -65,27 +75,55 @@ def boundary_search(t0: int, d: int, n: int, feas: Callable[[int], Tuple[bool, b
             if f:
                 good = t
                 break
-            bad = t
+            prev, bad = bad, t
             if t in (0, n - 1):
                 return True, None
             step *= 2
-    return bisect_boundary(good, bad, feas)
+    return bisect_boundary(good, bad, feas, violation, prev)
 
 
-def bisect_boundary(good: int, bad: int, feas: Callable[[int], Tuple[bool, bool]]):
+def _secant(prev, bad, d, violation) -> Optional[int]:
+    """First index from bad (against d) where the secant through prev and bad is feasible.
+
+    None without two infeasible indices with finite violations that fall towards -d.
+    """
+    if violation is None or prev is None:
+        return None
+    vp, vb = violation(prev), violation(bad)
+    if not (np.isfinite(vp) and np.isfinite(vb)) or vb <= 0:
+        return None
+    slope = (vp - vb) / abs(prev - bad)      # fall of the violation per index towards -d
+    if slope <= 0:
+        return None
+    return int(bad - d * max(1, int(np.ceil(vb / slope))))
+
+
+def bisect_boundary(good: int, bad: int, feas: Callable[[int], Tuple[bool, bool]],
+                    violation: Optional[Callable[[int], float]] = None,
+                    prev: Optional[int] = None):
     """Last feasible index between feasible good and infeasible bad (bisection).
 
-    Returns (ok, index); ok False when an evaluation was refused (index: the last known).
+    ``violation`` and ``prev`` (an infeasible index beyond bad): secant steps, as in
+    :func:`boundary_search`.  Returns (ok, index); ok False when an evaluation was refused
+    (index: the last known).
     """
+    secant_ok = True
     while abs(bad - good) > 1:
         mid = (good + bad) // 2
+        d = 1 if bad > good else -1
+        guess = _secant(prev, bad, d, violation) if secant_ok else None
+        if guess is not None and min(good, bad) < guess < max(good, bad):
+            mid = guess
+        gap = abs(bad - good)
         ok, f = feas(mid)
         if not ok:
             return False, good
         if f:
             good = mid
         else:
-            bad = mid
+            prev, bad = bad, mid
+        # a secant step that did not halve the bracket: bisect once before the next
+        secant_ok = guess is None or mid != guess or 2 * abs(bad - good) <= gap
     return True, good
 
 
@@ -198,16 +236,20 @@ class LocalPhases:
         """
         probe = pos.copy()
         seen = []
+        sizes = {}
 
         def feas(t):
             probe[i] = t
-            ok, f = self._feasible_at(probe)
+            ok, _, viol = self._evaluate_one(probe)
+            f = ok and viol <= 0
             if ok:
                 seen.append((t * d, f))
+                sizes[t] = viol
             return ok, f
 
         try:
-            return boundary_search(int(pos[i]), d, self.shape[i], feas)
+            return boundary_search(int(pos[i]), d, self.shape[i], feas,
+                                   sizes.__getitem__ if self.cfg.boundary_secant else None)
         finally:
             self._check_monotone(seen)
 

@@ -157,6 +157,11 @@ class SwarmConfig:
     #: after a boundary survey, one line climb along the long dimension from its best
     #: probe (the line's optimum can sit a few steps inside the boundary), before the walks
     survey_line_climb: bool = False
+    #: boundary searches step by the secant of the violation's size through the last two
+    #: infeasible designs of the line (checked by evaluation as before): fewer evaluations
+    #: per boundary where the constraint is smooth, a bisection step where the secant
+    #: does not halve the bracket
+    boundary_secant: bool = False
     #: with slice_walk: every boundary walk of a slice ends with one line climb along the
     #: long dimension from the slice's best boundary design (its optimum can sit a few
     #: steps inside the boundary, as the survey's best probe's can)
@@ -399,8 +404,12 @@ VARIANTS['recommended-v19'] = replace(VARIANTS['recommended-v18'], peak_beside_b
 VARIANTS['recommended-v20'] = replace(VARIANTS['recommended-v19'], surrogate_picks=4)
 #: recommended-v20 that asks the surrogate again only once the evaluations have grown by a
 #: quarter (twenty-fifth round: the same hits as v20 on both halves at the 1 % budget, a
-#: 20,000-evaluation run 3.6 times faster; docs/optimizer.md).
-VARIANTS['recommended'] = replace(VARIANTS['recommended-v20'], surrogate_growth=0.25)
+#: 20,000-evaluation run 3.6 times faster), kept for comparison.
+VARIANTS['recommended-v21'] = replace(VARIANTS['recommended-v20'], surrogate_growth=0.25)
+#: recommended-v21 whose boundary searches step by the secant of the violation's size
+#: (thirtieth round: fewer evaluations per boundary, so a twin's slice survey ends sooner;
+#: no run lost on either half; docs/optimizer.md).
+VARIANTS['recommended'] = replace(VARIANTS['recommended-v21'], boundary_secant=True)
 
 
 def config_digest(config: SwarmConfig) -> str:
