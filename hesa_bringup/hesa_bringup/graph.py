@@ -100,6 +100,7 @@ class Graph:
         self.grace_s = grace_s
         self.preset = preset  # the twin's model preset, a ROS parameter of the twin node
         self.processes = {}
+        self.killed = set()   # nodes killed by stop() after the grace period
         self._pumps = []
 
     def start(self):
@@ -153,6 +154,7 @@ class Graph:
             except subprocess.TimeoutExpired:
                 os.killpg(proc.pid, signal.SIGKILL)
                 proc.wait()
+                self.killed.update(n for n, p in self.processes.items() if p is proc)
         for pump in self._pumps:
             pump.join(timeout=2.0)
         return {n: p.returncode for n, p in self.processes.items()}
@@ -216,8 +218,30 @@ def run_until_signal(graph, respawn=True):
             signal.signal(s, h)
     if failed:
         return 1
-    return 0 if all(c in (0, -signal.SIGINT) for n, c in codes.items() if n not in pending) \
-        else 1
+    unclean = unclean_stops(graph, codes, skip=pending)
+    for line in unclean:
+        print('hesa launch: %s' % line, file=sys.stderr)
+    return 1 if unclean else 0
+
+
+def unclean_stops(graph, codes, skip=()):
+    """Describe every node whose stop was not clean (exit 0, or the SIGINT it was sent).
+
+    One line per node: its name, how it ended (and whether the grace period ran out) and its
+    last log lines, so that a graph that stops with exit code 1 says which node and why.
+    """
+    out = []
+    for name, code in codes.items():
+        if name in skip or code in (0, -signal.SIGINT):
+            continue
+        proc = graph.processes[name]
+        how = describe_exit(code)
+        if name in graph.killed:
+            how += ' after the %.0f s grace period' % graph.grace_s
+        tail = '\n    '.join(list(getattr(proc, 'log_tail', ()))[-5:]) or '(no output)'
+        out.append('node %s (pid %d) did not stop cleanly: %s; its last log lines:\n    %s'
+                   % (name, proc.pid, how, tail))
+    return out
 
 
 def visible_graph_nodes(namespace=NAMESPACE, wait_s=1.5):
