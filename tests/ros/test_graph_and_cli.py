@@ -49,9 +49,10 @@ def test_launch_loads_the_parameter_file_and_stops_cleanly_on_ctrl_c(graph, tmp_
 
     started = time.monotonic()
     graph.send_signal(signal.SIGINT)
-    assert graph.wait(timeout=30) == 0
-    assert time.monotonic() - started < 30
+    code = graph.wait(timeout=30)
     log = (tmp_path / 'launch.log').read_text()
+    assert code == 0, log[-3000:]     # the launcher names a node that did not stop cleanly
+    assert time.monotonic() - started < 30
     assert all('[%s]' % name in log for _, _, name in GRAPH_NODES)
     assert log.count('shutting down') == len(GRAPH_NODES)  # every node stopped cleanly
 
