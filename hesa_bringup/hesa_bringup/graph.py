@@ -148,13 +148,13 @@ class Graph:
             if proc.poll() is None:
                 os.killpg(proc.pid, signal.SIGINT)
         deadline = time.monotonic() + self.grace_s
-        for proc in self.processes.values():
+        for name, proc in self.processes.items():
             try:
                 proc.wait(timeout=max(0.1, deadline - time.monotonic()))
             except subprocess.TimeoutExpired:
                 os.killpg(proc.pid, signal.SIGKILL)
                 proc.wait()
-                self.killed.update(n for n, p in self.processes.items() if p is proc)
+                self.killed.add(name)
         for pump in self._pumps:
             pump.join(timeout=2.0)
         return {n: p.returncode for n, p in self.processes.items()}
@@ -193,7 +193,7 @@ def run_until_signal(graph, respawn=True):
                     continue
                 proc = graph.processes[name]
                 time.sleep(0.1)  # let the pump read the last lines
-                tail = '\n    '.join(list(proc.log_tail)[-5:]) or '(no output)'
+                tail = last_log_lines(proc)
                 deaths[name] = [t for t in deaths[name] if now - t < RESPAWN_LIMIT[1]] + [now]
                 print('hesa launch: node %s (pid %d) died: %s; its last log lines:\n    %s'
                       % (name, proc.pid, describe_exit(code), tail), file=sys.stderr)
@@ -238,10 +238,14 @@ def unclean_stops(graph, codes, skip=()):
         how = describe_exit(code)
         if name in graph.killed:
             how += ' after the %.0f s grace period' % graph.grace_s
-        tail = '\n    '.join(list(getattr(proc, 'log_tail', ()))[-5:]) or '(no output)'
         out.append('node %s (pid %d) did not stop cleanly: %s; its last log lines:\n    %s'
-                   % (name, proc.pid, how, tail))
+                   % (name, proc.pid, how, last_log_lines(proc)))
     return out
+
+
+def last_log_lines(proc, n=5):
+    """Return a node process's last n log lines, indented for a report on stderr."""
+    return '\n    '.join(list(proc.log_tail)[-n:]) or '(no output)'
 
 
 def visible_graph_nodes(namespace=NAMESPACE, wait_s=1.5):
