@@ -24,7 +24,9 @@ hits (best feasible objective equals the optimum's), near hits within 1e-6 and 1
 intervals, and anytime curves (best-so-far regret against evaluations).  A column
 without any feasible design (a sweep re-thresholded below every design's c_pk) is said so
 when it is built and scored against its least-violating design, Deb's optimum: a hit
-reaches that violation, and regret is the violation above it.
+reaches that violation, and regret is the violation above it.  A sweep that does not
+hold every design (``hesa sweep --stride``) is said so as well: the designs it lacks count
+as invalid, so its optimum is over the swept designs only.
 
 Run (from the workspace root, ``source scripts/env.sh``):
 
@@ -215,6 +217,9 @@ HI_PSO_METHODS = {
     # `recommended`
     'recommended-v21': ('recommended-v21', {}),
     'try-secant': ('recommended-v21', {'boundary_secant': True}),
+    # thirty-first round (docs/optimizer.md): more of the survey's slices walked
+    'try-survey-4': ('recommended', {'slice_survey': 4}),
+    'try-survey-5': ('recommended', {'slice_survey': 5}),
 }
 MAIN_METHODS = ('recommended', 'hi-pso-improved', 'hi-pso-study', 'pso', 'scipy-de',
                 'pymoo-pso', 'optuna-tpe', 'random')
@@ -508,6 +513,12 @@ def main(argv=None):
         info = {'half': half, 'cycles': {},
                 'info': {k: v for k, v in table.info.items() if k != 'overrides'}}
         print('%s (%s half, built in %.0f s):' % (spec['name'], half, time.time() - t0))
+        swept = table.info.get('swept_designs')
+        if swept is not None and swept < table.space.size:
+            print('  NOT EXHAUSTIVE: the sweep holds %d of the %d designs (made with --stride?); '
+                  'the others count as invalid, so each optimum below is over the swept designs '
+                  'only and a method\'s evaluations of the others are spent for nothing'
+                  % (swept, table.space.size))
         for c in cols:
             m = table.cycle_names.index(c)
             k, opt = table.optimum(m)

@@ -39,9 +39,13 @@ def _run(bench, tmp_path, sweep, trials, *extra):
     return json.loads(out.read_text())
 
 
-def test_a_sweep_column_is_scored_against_its_exhaustive_optimum(bench, sweep_file, tmp_path):
+def test_a_sweep_column_is_scored_against_its_exhaustive_optimum(bench, sweep_file, tmp_path,
+                                                                 capsys):
     path, df = sweep_file
     data = _run(bench, tmp_path, path, 2, '--methods', 'random', '--budgets', '100')
+    # the fixture's sweep is strided (every 997th design): the header says so
+    assert ('NOT EXHAUSTIVE: the sweep holds %d of the 82620 designs' % len(df)
+            in capsys.readouterr().out)
     cyc = data['meta']['landscapes']['s']['cycles']['C2']
     feasible = df[df['feasible'] & df['valid']]
     assert cyc['feasible'] and cyc['objective'] == pytest.approx(feasible['eta_r'].max())
