@@ -517,7 +517,7 @@ def main(argv=None):
         if swept is not None and swept < table.space.size:
             print('  NOT EXHAUSTIVE: the sweep holds %d of the %d designs (made with --stride?); '
                   'the others count as invalid, so each optimum below is over the swept designs '
-                  'only and a method\'s evaluations of the others are spent for nothing'
+                  "only and a method's evaluations of the others are spent for nothing"
                   % (swept, table.space.size))
         for c in cols:
             m = table.cycle_names.index(c)
