@@ -217,9 +217,11 @@ HI_PSO_METHODS = {
     # `recommended`
     'recommended-v21': ('recommended-v21', {}),
     'try-secant': ('recommended-v21', {'boundary_secant': True}),
-    # thirty-first round (docs/optimizer.md): more of the survey's slices walked
-    'try-survey-4': ('recommended', {'slice_survey': 4}),
-    'try-survey-5': ('recommended', {'slice_survey': 5}),
+    # thirty-first round (docs/optimizer.md): four of the survey's slices walked
+    # (try-survey-4) became `recommended`
+    'recommended-v22': ('recommended-v22', {}),
+    'try-survey-4': ('recommended-v22', {'slice_survey': 4}),
+    'try-survey-5': ('recommended-v22', {'slice_survey': 5}),
 }
 MAIN_METHODS = ('recommended', 'hi-pso-improved', 'hi-pso-study', 'pso', 'scipy-de',
                 'pymoo-pso', 'optuna-tpe', 'random')

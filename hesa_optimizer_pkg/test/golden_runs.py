@@ -113,8 +113,12 @@ CASES = (
     ('growth-long', 'hi-pso', 'recommended-v21', 3000, {}),
     # recorded when secant steps in the boundary searches became part of `recommended`
     # (2026-12-24, thirtieth round)
-    ('secant-budget', 'hi-pso', 'recommended', 400, {}),
-    ('secant-long', 'hi-pso', 'recommended', 3000, {}),
+    ('secant-budget', 'hi-pso', 'recommended-v22', 400, {}),
+    ('secant-long', 'hi-pso', 'recommended-v22', 3000, {}),
+    # recorded when walking four of the survey's slices became part of `recommended`
+    # (2026-12-24, thirty-first round)
+    ('survey-four-budget', 'hi-pso', 'recommended', 400, {}),
+    ('survey-four-long', 'hi-pso', 'recommended', 3000, {}),
 )
 SEEDS = (0, 1, 7)
 

@@ -80,7 +80,9 @@ VARIANT_STEPS = [
     ('recommended-v20', 'recommended-v19', {'surrogate_picks': 4}, {'surrogate_picks': 0}),
     ('recommended-v21', 'recommended-v20', {'surrogate_growth': 0.25},
      {'surrogate_growth': 0.0}),
-    ('recommended', 'recommended-v21', {'boundary_secant': True}, {'boundary_secant': False}),
+    ('recommended-v22', 'recommended-v21', {'boundary_secant': True},
+     {'boundary_secant': False}),
+    ('recommended', 'recommended-v22', {'slice_survey': 4}, {'slice_survey': 3}),
 ]
 
 

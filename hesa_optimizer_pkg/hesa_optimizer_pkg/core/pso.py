@@ -408,8 +408,12 @@ VARIANTS['recommended-v20'] = replace(VARIANTS['recommended-v19'], surrogate_pic
 VARIANTS['recommended-v21'] = replace(VARIANTS['recommended-v20'], surrogate_growth=0.25)
 #: recommended-v21 whose boundary searches step by the secant of the violation's size
 #: (thirtieth round: fewer evaluations per boundary, so a twin's slice survey ends sooner;
-#: no run lost on either half; docs/optimizer.md).
-VARIANTS['recommended'] = replace(VARIANTS['recommended-v21'], boundary_secant=True)
+#: no run lost on either half), kept for comparison.
+VARIANTS['recommended-v22'] = replace(VARIANTS['recommended-v21'], boundary_secant=True)
+#: recommended-v22 that walks the four best slices of its survey, not three (thirty-first
+#: round: at a low external load the best slices differ by a few 1e-6 and the probe at one
+#: k_t ranked the optimum's fourth; every run of both halves unchanged; docs/optimizer.md).
+VARIANTS['recommended'] = replace(VARIANTS['recommended-v22'], slice_survey=4)
 
 
 def config_digest(config: SwarmConfig) -> str:
