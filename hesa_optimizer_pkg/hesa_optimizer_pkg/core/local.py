@@ -108,9 +108,9 @@ def bisect_boundary(good: int, bad: int, feas: Callable[[int], Tuple[bool, bool]
     (index: the last known).
     """
     secant_ok = True
+    d = 1 if bad > good else -1              # bad stays on this side of good
     while abs(bad - good) > 1:
         mid = (good + bad) // 2
-        d = 1 if bad > good else -1
         guess = _secant(prev, bad, d, violation) if secant_ok else None
         if guess is not None and min(good, bad) < guess < max(good, bad):
             mid = guess
