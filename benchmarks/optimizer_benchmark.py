@@ -222,6 +222,10 @@ HI_PSO_METHODS = {
     'recommended-v22': ('recommended-v22', {}),
     'try-survey-4': ('recommended-v22', {'slice_survey': 4}),
     'try-survey-5': ('recommended-v22', {'slice_survey': 5}),
+    # thirty-second round: five walks (try-survey-5, the same configuration as v23 with
+    # slice_survey 5) became `recommended`
+    'recommended-v23': ('recommended-v23', {}),
+    'try-survey-6': ('recommended-v23', {'slice_survey': 6}),
 }
 MAIN_METHODS = ('recommended', 'hi-pso-improved', 'hi-pso-study', 'pso', 'scipy-de',
                 'pymoo-pso', 'optuna-tpe', 'random')

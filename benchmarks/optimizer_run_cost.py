@@ -4,7 +4,7 @@ The cost figure of each round in docs/optimizer.md ("a 20,000-evaluation run on
 syn-multimodal s12"); the variants alternate run by run, so load on a shared machine
 falls on all of them alike:
 
-    python benchmarks/optimizer_run_cost.py --variants recommended-v21,recommended-v22,recommended
+    python benchmarks/optimizer_run_cost.py --variants recommended-v22,recommended-v23,recommended
 """
 
 import argparse
@@ -18,7 +18,7 @@ import numpy as np
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    ap.add_argument('--variants', default='recommended-v21,recommended-v22,recommended',
+    ap.add_argument('--variants', default='recommended-v22,recommended-v23,recommended',
                     help='comma-separated Hi-PSO variants (pso.VARIANTS)')
     ap.add_argument('--family', default='multimodal', choices=LS.SYNTHETIC_FAMILIES)
     ap.add_argument('--instance', type=int, default=12, help='synthetic instance seed')

@@ -117,8 +117,12 @@ CASES = (
     ('secant-long', 'hi-pso', 'recommended-v22', 3000, {}),
     # recorded when walking four of the survey's slices became part of `recommended`
     # (2026-12-24, thirty-first round)
-    ('survey-four-budget', 'hi-pso', 'recommended', 400, {}),
-    ('survey-four-long', 'hi-pso', 'recommended', 3000, {}),
+    ('survey-four-budget', 'hi-pso', 'recommended-v23', 400, {}),
+    ('survey-four-long', 'hi-pso', 'recommended-v23', 3000, {}),
+    # recorded when walking five of the survey's slices became part of `recommended`
+    # (2026-12-24, thirty-second round)
+    ('survey-five-budget', 'hi-pso', 'recommended', 400, {}),
+    ('survey-five-long', 'hi-pso', 'recommended', 3000, {}),
 )
 SEEDS = (0, 1, 7)
 

@@ -539,22 +539,23 @@ def test_the_survey_walks_the_target_slice_first_with_survey_walks_target(table,
         assert survey == 0 and calls[survey][1][2] is None            # from the target
 
 
-def _preferred_kt_table(space):
+def _preferred_kt_table(space, ahead=3):
     """Each slice's best sits at its own k_t; the probe at the target's k_t misranks one.
 
     Feasible while (g + 1) * (k + 1) * scale <= 100 (the staircase of this file); the
     objective grows along g towards that boundary and falls with the distance of k_t from
-    the slice's preferred candidate. Slices (0, 1), (0, 2) and (1, 0) prefer the target's
-    k_t (9) and are a little worse than slice (2, 3), which prefers k_t 2: the survey's
-    probes at k_t 9 rank (2, 3) fourth, behind those three (the shape of the low-load twins'
-    misses, thirty-first round in docs/optimizer.md).
+    the slice's preferred candidate. ``ahead`` slices of (0, 1), (0, 2), (1, 0), (1, 1)
+    prefer the target's k_t (9) and are a little worse than slice (2, 3), which prefers
+    k_t 2: the survey's probes at k_t 9 rank (2, 3) behind those ``ahead`` (the shape of the
+    low-load twins' misses, thirty-first and thirty-second rounds in docs/optimizer.md).
     """
     b, d, g, k = np.meshgrid(*[np.arange(n) for n in SHAPE], indexing='ij')
     coupling = (g + 1.0) * (k + 1.0) * SCALE[b, d] * 0.4
     bonus = np.full(SHAPE[:2], -2e-4)
     preferred = np.full(SHAPE[:2], 9)
     bonus[0, 0] = 0.0
-    for s, v in (((0, 1), 3.0e-5), ((0, 2), 2.9e-5), ((1, 0), 2.8e-5)):
+    for s, v in list(zip(((0, 1), (0, 2), (1, 0), (1, 1)),
+                         (3.0e-5, 2.9e-5, 2.8e-5, 2.7e-5)))[:ahead]:
         bonus[s] = v
     bonus[2, 3], preferred[2, 3] = 4.0e-5, 2
     objective = (0.5 + bonus[b, d] + 1e-7 * g
@@ -571,20 +572,25 @@ def _boundary_probe(table, slice_index, k):
     return float(obj[np.flatnonzero(feasible).max()]) if feasible.any() else -np.inf
 
 
-@pytest.mark.parametrize('walks', [3, 4])
-def test_the_fourth_survey_slice_is_walked_with_slice_survey_4(walks):
-    table = _preferred_kt_table(_space())
+@pytest.mark.parametrize('walks, ahead', [(3, 3), (4, 3), (4, 4), (5, 4)])
+def test_a_survey_slice_is_walked_only_within_slice_survey(walks, ahead):
+    """The optimum's slice, probed behind ``ahead`` others, is reached with more walks."""
+    table = _preferred_kt_table(_space(), ahead)
     k_opt, best, viol = table.true_optimum()
     assert viol == 0 and np.unravel_index(k_opt, SHAPE)[:2] == (2, 3)
-    # the premise: at the target's k_t the optimum's slice is the fourth best probe
+    # the premise: at the target's k_t the optimum's slice is the (ahead + 1)-th best probe
     probes = {s: _boundary_probe(table, s, 9) for s in np.ndindex(SHAPE[:2]) if s != (0, 0)}
     ranked = sorted(probes, key=lambda s: -probes[s])
-    assert ranked.index((2, 3)) == 3, ranked[:5]
+    assert ranked.index((2, 3)) == ahead, ranked[:6]
     oracle = orc.CountingOracle(table)
     eng = _engine(oracle, slice_survey=walks)
     feasible = (table.violation <= 0).reshape(SHAPE)
     start = np.array([0, 0, int(np.flatnonzero(feasible[0, 0, :, 9]).max()), 9])
     _offer_start(eng, oracle, start)
     assert eng.local.walk()
-    assert (eng.best.obj == best) is (walks == 4)
-    assert P.VARIANTS['recommended'].slice_survey == 4
+    assert (eng.best.obj == best) is (walks > ahead)
+
+
+def test_recommended_walks_five_survey_slices():
+    assert P.VARIANTS['recommended'].slice_survey == 5
+    assert P.VARIANTS['recommended-v23'].slice_survey == 4

@@ -82,7 +82,8 @@ VARIANT_STEPS = [
      {'surrogate_growth': 0.0}),
     ('recommended-v22', 'recommended-v21', {'boundary_secant': True},
      {'boundary_secant': False}),
-    ('recommended', 'recommended-v22', {'slice_survey': 4}, {'slice_survey': 3}),
+    ('recommended-v23', 'recommended-v22', {'slice_survey': 4}, {'slice_survey': 3}),
+    ('recommended', 'recommended-v23', {'slice_survey': 5}, {'slice_survey': 4}),
 ]
 
 

@@ -412,8 +412,12 @@ VARIANTS['recommended-v21'] = replace(VARIANTS['recommended-v20'], surrogate_gro
 VARIANTS['recommended-v22'] = replace(VARIANTS['recommended-v21'], boundary_secant=True)
 #: recommended-v22 that walks the four best slices of its survey, not three (thirty-first
 #: round: at a low external load the best slices differ by a few 1e-6 and the probe at one
-#: k_t ranked the optimum's fourth; every run of both halves unchanged; docs/optimizer.md).
-VARIANTS['recommended'] = replace(VARIANTS['recommended-v22'], slice_survey=4)
+#: k_t ranked the optimum's fourth; every run of both halves unchanged), kept for comparison.
+VARIANTS['recommended-v23'] = replace(VARIANTS['recommended-v22'], slice_survey=4)
+#: recommended-v23 that walks the five best slices of its survey (thirty-second round: at
+#: 1 Ohm the optimum's slice ranked fifth; every run of both halves unchanged;
+#: docs/optimizer.md).
+VARIANTS['recommended'] = replace(VARIANTS['recommended-v23'], slice_survey=5)
 
 
 def config_digest(config: SwarmConfig) -> str:
