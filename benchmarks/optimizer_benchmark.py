@@ -226,6 +226,10 @@ HI_PSO_METHODS = {
     # slice_survey 5) became `recommended`
     'recommended-v23': ('recommended-v23', {}),
     'try-survey-6': ('recommended-v23', {'slice_survey': 6}),
+    # thirty-third round: an invalid neighbour makes no peak (try-peak-valid became
+    # `recommended`)
+    'recommended-v24': ('recommended-v24', {}),
+    'try-peak-valid': ('recommended-v24', {'peak_needs_valid_neighbours': True}),
 }
 MAIN_METHODS = ('recommended', 'hi-pso-improved', 'hi-pso-study', 'pso', 'scipy-de',
                 'pymoo-pso', 'optuna-tpe', 'random')

@@ -121,8 +121,12 @@ CASES = (
     ('survey-four-long', 'hi-pso', 'recommended-v23', 3000, {}),
     # recorded when walking five of the survey's slices became part of `recommended`
     # (2026-12-24, thirty-second round)
-    ('survey-five-budget', 'hi-pso', 'recommended', 400, {}),
-    ('survey-five-long', 'hi-pso', 'recommended', 3000, {}),
+    ('survey-five-budget', 'hi-pso', 'recommended-v24', 400, {}),
+    ('survey-five-long', 'hi-pso', 'recommended-v24', 3000, {}),
+    # recorded when the interior-peak check stopped reading invalid neighbours as worse
+    # (2026-12-24, thirty-third round)
+    ('valid-peak-budget', 'hi-pso', 'recommended', 400, {}),
+    ('valid-peak-long', 'hi-pso', 'recommended', 3000, {}),
 )
 SEEDS = (0, 1, 7)
 

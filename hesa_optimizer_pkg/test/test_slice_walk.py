@@ -594,3 +594,4 @@ def test_a_survey_slice_is_walked_only_within_slice_survey(walks, ahead):
 def test_recommended_walks_five_survey_slices():
     assert P.VARIANTS['recommended'].slice_survey == 5
     assert P.VARIANTS['recommended-v23'].slice_survey == 4
+    assert P.VARIANTS['recommended-v24'].slice_survey == 5

@@ -147,7 +147,7 @@ def test_the_option_is_validated_and_only_in_recommended():
     assert not P.SwarmConfig().surrogate_picks
     assert [v for v in P.VARIANTS if P.VARIANTS[v].surrogate_picks] == [
         'recommended-v20', 'recommended-v21', 'recommended-v22', 'recommended-v23',
-        'recommended']
+        'recommended-v24', 'recommended']
     with pytest.raises(RequestError, match='surrogate_picks'):
         P.SwarmConfig(surrogate_picks=-1)
     with pytest.raises(RequestError, match='surrogate_fit_max'):
@@ -197,7 +197,8 @@ def test_the_schedule_leaves_runs_whose_asks_are_far_apart_as_they_were():
 def test_the_schedule_is_validated_and_only_in_recommended():
     assert not P.SwarmConfig().surrogate_growth
     assert [v for v in P.VARIANTS if P.VARIANTS[v].surrogate_growth] == [
-        'recommended-v21', 'recommended-v22', 'recommended-v23', 'recommended']
+        'recommended-v21', 'recommended-v22', 'recommended-v23', 'recommended-v24',
+        'recommended']
     for bad in (-0.1, float('nan'), float('inf')):
         with pytest.raises(RequestError, match='surrogate_growth'):
             P.SwarmConfig(surrogate_growth=bad)

@@ -83,7 +83,9 @@ VARIANT_STEPS = [
     ('recommended-v22', 'recommended-v21', {'boundary_secant': True},
      {'boundary_secant': False}),
     ('recommended-v23', 'recommended-v22', {'slice_survey': 4}, {'slice_survey': 3}),
-    ('recommended', 'recommended-v23', {'slice_survey': 5}, {'slice_survey': 4}),
+    ('recommended-v24', 'recommended-v23', {'slice_survey': 5}, {'slice_survey': 4}),
+    ('recommended', 'recommended-v24', {'peak_needs_valid_neighbours': True},
+     {'peak_needs_valid_neighbours': False}),
 ]
 
 

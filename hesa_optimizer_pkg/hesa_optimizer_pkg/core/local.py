@@ -844,7 +844,9 @@ class LocalPhases:
         box must pass, those outside do not count (a local optimum off the constraint
         boundary all the same).  With ``peak_beside_boundary`` a neighbour may be
         infeasible when it is strictly worse too: the objective tops out at idx whatever
-        the constraint says, so the constraint is not what holds the climb there.
+        the constraint says, so the constraint is not what holds the climb there.  With
+        ``peak_needs_valid_neighbours`` an invalid neighbour (infinite violation, objective
+        0 by convention) never passes: its objective is unknown, not worse.
         """
         near, inside = self._axis_neighbours(idx)
         if not inside.all():
@@ -857,6 +859,8 @@ class LocalPhases:
             return False
         if (viol[1:] > 0).any() and not self.cfg.peak_beside_boundary:
             return False
+        if self.cfg.peak_needs_valid_neighbours and np.isinf(viol[1:]).any():
+            return False   # invalid: no result, so not known to be worse
         return bool((obj[1:] < obj[0]).all())
 
     def blocked_above(self, idx, level: float) -> bool:

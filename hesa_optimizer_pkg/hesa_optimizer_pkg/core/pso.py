@@ -227,6 +227,9 @@ class SwarmConfig:
     #: count when they are worse as well (the objective itself tops out there; the
     #: constraint did not stop the climb)
     peak_beside_boundary: bool = False
+    #: an invalid axis neighbour (no model result: the oracle's objective 0 is not a value)
+    #: never counts as worse, so a design on the edge of the valid region is no peak
+    peak_needs_valid_neighbours: bool = False
     #: once a basin climb has ended at an interior peak: evaluate this many scrambled-Sobol
     #: designs (once per run) and climb peak_climbs basin seeds before every later polish
     peak_sample: int = 0
@@ -416,8 +419,12 @@ VARIANTS['recommended-v22'] = replace(VARIANTS['recommended-v21'], boundary_seca
 VARIANTS['recommended-v23'] = replace(VARIANTS['recommended-v22'], slice_survey=4)
 #: recommended-v23 that walks the five best slices of its survey (thirty-second round: at
 #: 1 Ohm the optimum's slice ranked fifth; every run of both halves unchanged;
-#: docs/optimizer.md).
-VARIANTS['recommended'] = replace(VARIANTS['recommended-v23'], slice_survey=5)
+#: docs/optimizer.md), kept for comparison.
+VARIANTS['recommended-v24'] = replace(VARIANTS['recommended-v23'], slice_survey=5)
+#: recommended-v24 whose interior-peak check does not read an invalid neighbour as a worse
+#: one (thirty-third round: a climb end on the edge of a twin's valid region was taken for
+#: a peak and the run dropped its slice survey; docs/optimizer.md).
+VARIANTS['recommended'] = replace(VARIANTS['recommended-v24'], peak_needs_valid_neighbours=True)
 
 
 def config_digest(config: SwarmConfig) -> str:
