@@ -225,7 +225,6 @@ HI_PSO_METHODS = {
     # thirty-second round: five walks (try-survey-5, the same configuration as v23 with
     # slice_survey 5) became `recommended`
     'recommended-v23': ('recommended-v23', {}),
-    'try-survey-6': ('recommended-v23', {'slice_survey': 6}),
     # thirty-third round: an invalid neighbour makes no peak (try-peak-valid became
     # `recommended`)
     'recommended-v24': ('recommended-v24', {}),
