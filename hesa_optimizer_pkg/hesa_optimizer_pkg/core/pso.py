@@ -418,8 +418,8 @@ VARIANTS['recommended-v22'] = replace(VARIANTS['recommended-v21'], boundary_seca
 #: k_t ranked the optimum's fourth; every run of both halves unchanged), kept for comparison.
 VARIANTS['recommended-v23'] = replace(VARIANTS['recommended-v22'], slice_survey=4)
 #: recommended-v23 that walks the five best slices of its survey (thirty-second round: at
-#: 1 Ohm the optimum's slice ranked fifth; every run of both halves unchanged;
-#: docs/optimizer.md), kept for comparison.
+#: 1 Ohm the optimum's slice ranked fifth; the same best design in every run of both
+#: halves; docs/optimizer.md), kept for comparison.
 VARIANTS['recommended-v24'] = replace(VARIANTS['recommended-v23'], slice_survey=5)
 #: recommended-v24 whose interior-peak check does not read an invalid neighbour as a worse
 #: one (thirty-third round: a climb end on the edge of a twin's valid region was taken for
