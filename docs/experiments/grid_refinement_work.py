@@ -33,14 +33,17 @@ def main(argv=None):
         rows[tab.n_steps] += designs.shape[0]
         return solve(p, designs, bidx, tab, out, rc, block)
 
-    batch._run = counting
     grid = sweep.learning_space_grid()
     pick = np.random.default_rng(0).choice(len(grid), min(args.designs, len(grid)),
                                            replace=False)
-    t0 = time.perf_counter()
-    sweep.run_sweep(params, list(sweep.STUDY_DUTY_CYCLES), progress=False, designs=grid[pick])
-    seconds = time.perf_counter() - t0
-    batch._run = solve
+    batch._run = counting
+    try:
+        t0 = time.perf_counter()
+        sweep.run_sweep(params, list(sweep.STUDY_DUTY_CYCLES), progress=False,
+                        designs=grid[pick])
+        seconds = time.perf_counter() - t0
+    finally:
+        batch._run = solve
     # the first pass solves every sampled design once per cycle on that cycle's base grid
     first = sum(len(pick) * steps_per_period(params, c.frequency_hz)
                 for c in sweep.STUDY_DUTY_CYCLES.values())

@@ -23,20 +23,22 @@ PLAIN = 'recommended-v18'
 CHOSEN = 'recommended-v19'         # recommended-v18 + peak_beside_boundary
 
 
-def _centre_top(space, infeasible=(), better=()):
+def _centre_top(space, infeasible=(), better=(), invalid=()):
     """Return _two_bumps' landscape with CENTRE above everything.
 
-    ``infeasible`` designs violate the constraint; ``better`` designs are above CENTRE.
+    ``infeasible`` designs violate the constraint; ``better`` designs are above CENTRE;
+    ``invalid`` designs have no result (objective 0, as a twin's invalid designs).
     """
     base = _two_bumps(space)
     objective, violation = base.objective.copy(), np.zeros(base.objective.size)
+    valid = np.ones(objective.size, bool)
     top = objective.max() + 0.01
     objective[space.flat(np.array([CENTRE]))] = top
-    for rows, to, value in ((better, objective, top + 0.01), (infeasible, violation, 1.0)):
+    for rows, to, value in ((better, objective, top + 0.01), (infeasible, violation, 1.0),
+                            (invalid, objective, 0.0), (invalid, valid, False)):
         if rows:
             to[space.flat(np.array(rows))] = value
-    return orc.CountingOracle(orc.TableOracle(space, objective, violation,
-                                              np.ones(objective.size, bool)))
+    return orc.CountingOracle(orc.TableOracle(space, objective, violation, valid))
 
 
 def test_an_infeasible_neighbour_counts_when_it_is_worse_too():

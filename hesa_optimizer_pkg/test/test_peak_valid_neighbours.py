@@ -11,26 +11,12 @@ counts as worse; docs/optimizer.md, thirty-third round.
 """
 
 from hesa_optimizer_pkg.core import landscapes as LS
-from hesa_optimizer_pkg.core import oracle as orc
 from hesa_optimizer_pkg.core import pso as P
 import numpy as np
-from test_basin_climbs import _engine, _engine_on, _run_record, _two_bumps
+from test_basin_climbs import _engine, _engine_on, _run_record
 from test_interior_peak import _evaluate, _neighbours, CENTRE
+from test_peak_beside_boundary import _centre_top
 from test_slice_walk import _space
-
-
-def _centre_top(space, invalid=(), infeasible=()):
-    """_two_bumps' landscape with CENTRE above everything; ``invalid`` designs have no result."""
-    base = _two_bumps(space)
-    objective, violation = base.objective.copy(), np.zeros(base.objective.size)
-    valid = np.ones(objective.size, bool)
-    objective[space.flat(np.array([CENTRE]))] = objective.max() + 0.01
-    if infeasible:
-        violation[space.flat(np.array(infeasible))] = 1.0
-    if invalid:
-        rows = space.flat(np.array(invalid))
-        objective[rows], valid[rows] = 0.0, False
-    return orc.CountingOracle(orc.TableOracle(space, objective, violation, valid))
 
 
 def test_an_invalid_neighbour_never_counts_as_worse():
