@@ -221,14 +221,35 @@ def _spectral_radius(j00, j10, j11):
     return math.sqrt(det)
 
 
+#: Below this |r - 1| the gas work takes its series about the isothermal limit (r = 1).
+ISOTHERMAL_SERIES_BELOW = 1e-8
+
+
+@njit(cache=True, error_model='numpy')
+def compression_work(p0v0, ratio, r):
+    """
+    Return the work p0 V0 (ratio^(r-1) - 1) / (r - 1) stored by compressing a gas by ``ratio``.
+
+    Written as p0 V0 expm1((r - 1) ln ratio) / (r - 1), which keeps full precision near
+    r = 1 (the closed form loses 1e-16 / |r - 1| to cancellation); at r = 1 (an isothermal
+    gas) the closed form is 0 / 0, and the series p0 V0 ln(ratio) (1 + (r - 1) ln(ratio) / 2)
+    takes over, so that every index in the calibration's range [1, 1.67] gives a finite energy.
+    """
+    k = r - 1.0
+    log_ratio = math.log(ratio)
+    if abs(k) < ISOTHERMAL_SERIES_BELOW:
+        return p0v0 * log_ratio * (1.0 + 0.5 * k * log_ratio)
+    return p0v0 * math.expm1(k * log_ratio) / k
+
+
 @njit(cache=True, error_model='numpy')
 def gas_energy(v_h, z, c):
     """Return the stored gas energies W_H + W_L (zero at installation, V_h = z = 0)."""
     r = c[C_R]
     g_h = c[C_VH1] - v_h
     g_l = c[C_VL1] + v_h - c[C_AR] * z
-    w_h = c[C_PI] * c[C_VH1] / (r - 1.0) * ((c[C_VH1] / g_h) ** (r - 1.0) - 1.0)
-    w_l = c[C_PI] * c[C_VL1] / (r - 1.0) * ((c[C_VL1] / g_l) ** (r - 1.0) - 1.0)
+    w_h = compression_work(c[C_PI] * c[C_VH1], c[C_VH1] / g_h, r)
+    w_l = compression_work(c[C_PI] * c[C_VL1], c[C_VL1] / g_l, r)
     return w_h + w_l
 
 
