@@ -229,6 +229,9 @@ HI_PSO_METHODS = {
     # `recommended`)
     'recommended-v24': ('recommended-v24', {}),
     'try-peak-valid': ('recommended-v24', {'peak_needs_valid_neighbours': True}),
+    # thirty-fourth round: a cross line between two invalid neighbours searched both ways
+    'recommended-v25': ('recommended-v25', {}),
+    'try-both-ways': ('recommended-v25', {'cross_line_both_ways_on_tie': True}),
 }
 MAIN_METHODS = ('recommended', 'hi-pso-improved', 'hi-pso-study', 'pso', 'scipy-de',
                 'pymoo-pso', 'optuna-tpe', 'random')
@@ -513,6 +516,7 @@ def main(argv=None):
             'methods': methods, 'versions': peers.versions(), 'landscapes': {},
             'command': ' '.join(sys.argv)}
     tasks = []
+    skipped = []
     for spec in specs:
         t0 = time.time()
         table = landscape_table(spec)
@@ -534,6 +538,13 @@ def main(argv=None):
             design = table.space.to_catalogue_units(table.space.values(table.space.unflat([k]))[0])
             gap = table.second_best_gap(m)
             least_violation = float(table.violation[k, m])
+            if not np.isfinite(least_violation):
+                # every design invalid (no model result): no optimum to find, nothing to score
+                info['cycles'][c] = {'feasible': False, 'valid': False, 'left_out': True}
+                skipped.append('%s %s' % (spec['name'], c))
+                print('  %-5s NO VALID DESIGN: the twin gave no design a result (hesa sweep '
+                      'prints why: its validity counts); column left out' % c)
+                continue
             info['cycles'][c] = {'flat': k, 'objective': opt, 'design': design,
                                  'second_best_gap': gap, 'feasible': least_violation <= 0}
             if least_violation > 0:
@@ -547,6 +558,12 @@ def main(argv=None):
             tasks += [(mth, spec, m, t, budgets_n) for mth in methods
                       for t in range(args.trials)]
         meta['landscapes'][spec['name']] = info
+    if skipped:
+        meta['left_out'] = skipped
+    if not tasks:
+        print('error: no column to run (%s: no valid design); nothing written'
+              % ', '.join(skipped), file=sys.stderr)
+        return 2
     print('%d runs: %s; budgets %s; %d trials' % (len(tasks), methods, budgets_n, args.trials))
     records = []
     t0 = time.time()

@@ -78,3 +78,35 @@ def test_a_column_without_feasible_design_is_scored_by_least_violation(bench, sw
         assert np.isfinite(r['regret']) and r['regret'] >= 0
         assert r['success'] == r['near_1e-06'] == r['near_1e-05'] == (r['regret'] == 0)
         assert all(np.isfinite(c) for c in r['curve'] or [])
+
+
+@pytest.fixture(scope='module')
+def invalid_sweep_file(tmp_path_factory):
+    """A real sweep in which the twin gives no design a result (a 0.55 MPa pressure rating)."""
+    from hesa_twin_pkg.core.catalogue import learning_space_grid
+    params = load_parameters(rated_pressure_pa=5.5e5)  # every design OVERPRESSURE
+    df = run_sweep(params, ['C2'], None, progress=False, designs=learning_space_grid()[::997])
+    assert not df['valid'].any()
+    path = tmp_path_factory.mktemp('invalid') / 'rated-0.55mpa.parquet'
+    LS.write_sweep(df, path, params.fingerprint())
+    return path
+
+
+def test_a_column_without_any_valid_design_is_left_out_with_the_reason(
+        bench, sweep_file, invalid_sweep_file, tmp_path, capsys):
+    """Nothing to find there: it is named and left out; the other landscapes still run."""
+    out = tmp_path / 'b.json'
+    assert bench.main(['--sweep', str(sweep_file[0]), str(invalid_sweep_file), '--trials', '1',
+                       '--methods', 'random', '--budgets', '1', '--output', str(out)]) == 0
+    assert 'NO VALID DESIGN' in capsys.readouterr().out
+    data = json.loads(out.read_text())
+    assert data['meta']['left_out'] == ['rated-0.55mpa C2']
+    assert data['meta']['landscapes']['rated-0.55mpa']['cycles']['C2'] == {
+        'feasible': False, 'valid': False, 'left_out': True}
+    assert {r['landscape'] for r in data['records']} == {'s'}
+    # alone, there is no run at all: an error exit, and no file written
+    alone = tmp_path / 'alone.json'
+    assert bench.main(['--sweep', str(invalid_sweep_file), '--trials', '1', '--methods',
+                       'random', '--budgets', '1', '--output', str(alone)]) == 2
+    assert 'no column to run (rated-0.55mpa C2: no valid design)' in capsys.readouterr().err
+    assert not alone.exists()
