@@ -529,9 +529,11 @@ class LocalPhases:
     def _boundary_from_infeasible(self, q, i) -> bool:
         """Boundary search along i from infeasible q towards its less violating neighbour.
 
-        False when the budget is spent.
+        With ``cross_line_both_ways_on_tie``, neighbours that violate equally (both
+        invalid, typically: the twin gave no result, so there is no side of less
+        violation) send a search each way.  False when the budget is spent.
         """
-        side = None                   # (violation, direction) of the less violating neighbour
+        sides = []                    # (violation, direction) of each neighbour in the box
         for s in (1, -1):
             p = q.copy()
             p[i] += s
@@ -540,12 +542,18 @@ class LocalPhases:
             ok, _, viol = self._evaluate_one(p)
             if not ok:
                 return False
-            if side is None or viol < side[0]:
-                side = (viol, s)
-        if side is None:
+            sides.append((float(viol), s))
+        if not sides:
             return True
-        ok, _ = self._boundary(q, i, -side[1])      # pulls back towards side[1]
-        return ok
+        least = min(v for v, _ in sides)
+        towards = [s for v, s in sides if v == least]
+        if not self.cfg.cross_line_both_ways_on_tie:
+            towards = towards[:1]     # the first of equals (+1), as before the option
+        for s in towards:
+            ok, _ = self._boundary(q, i, -s)        # pulls back towards s
+            if not ok:
+                return False
+        return True
 
     def _survey_slices(self, plane, slice_dims, center=None):
         """One boundary probe per unwalked slice at center's S; best first (None: budget).

@@ -230,6 +230,10 @@ class SwarmConfig:
     #: an invalid axis neighbour (no model result: the oracle's objective 0 is not a value)
     #: never counts as worse, so a design on the edge of the valid region is no peak
     peak_needs_valid_neighbours: bool = False
+    #: a cross line's boundary search from an infeasible neighbour whose two neighbours
+    #: along the line violate equally (both invalid: no model result, no direction to
+    #: read) searches both directions, not only the first
+    cross_line_both_ways_on_tie: bool = False
     #: once a basin climb has ended at an interior peak: evaluate this many scrambled-Sobol
     #: designs (once per run) and climb peak_climbs basin seeds before every later polish
     peak_sample: int = 0
@@ -424,7 +428,13 @@ VARIANTS['recommended-v24'] = replace(VARIANTS['recommended-v23'], slice_survey=
 #: recommended-v24 whose interior-peak check does not read an invalid neighbour as a worse
 #: one (thirty-third round: a climb end on the edge of a twin's valid region was taken for
 #: a peak and the run dropped its slice survey; docs/optimizer.md).
-VARIANTS['recommended'] = replace(VARIANTS['recommended-v24'], peak_needs_valid_neighbours=True)
+VARIANTS['recommended-v25'] = replace(VARIANTS['recommended-v24'],
+                                      peak_needs_valid_neighbours=True)
+#: recommended-v25 whose cross line from an infeasible design between two invalid ones
+#: searches both directions (thirty-fourth round: with a low rating and a large minimum gas
+#: fraction the feasible part of the optimum's line lay on the side not searched;
+#: docs/optimizer.md).
+VARIANTS['recommended'] = VARIANTS['recommended-v25']
 
 
 def config_digest(config: SwarmConfig) -> str:
