@@ -82,7 +82,7 @@ def test_a_column_without_feasible_design_is_scored_by_least_violation(bench, sw
 
 @pytest.fixture(scope='module')
 def invalid_sweep_file(tmp_path_factory):
-    """A real sweep in which the twin gives no design a result (a 0.55 MPa pressure rating)."""
+    """Return a real sweep in which the twin gives no design a result (a 0.55 MPa rating)."""
     from hesa_twin_pkg.core.catalogue import learning_space_grid
     params = load_parameters(rated_pressure_pa=5.5e5)  # every design OVERPRESSURE
     df = run_sweep(params, ['C2'], None, progress=False, designs=learning_space_grid()[::997])

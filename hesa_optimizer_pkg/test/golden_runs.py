@@ -125,8 +125,12 @@ CASES = (
     ('survey-five-long', 'hi-pso', 'recommended-v24', 3000, {}),
     # recorded when the interior-peak check stopped reading invalid neighbours as worse
     # (2026-12-24, thirty-third round)
-    ('valid-peak-budget', 'hi-pso', 'recommended', 400, {}),
-    ('valid-peak-long', 'hi-pso', 'recommended', 3000, {}),
+    ('valid-peak-budget', 'hi-pso', 'recommended-v25', 400, {}),
+    ('valid-peak-long', 'hi-pso', 'recommended-v25', 3000, {}),
+    # recorded when a cross line between two invalid neighbours began to search both ways
+    # (2026-12-24, thirty-fourth round)
+    ('both-ways-budget', 'hi-pso', 'recommended', 400, {}),
+    ('both-ways-long', 'hi-pso', 'recommended', 3000, {}),
 )
 SEEDS = (0, 1, 7)
 

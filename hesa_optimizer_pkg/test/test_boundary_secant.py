@@ -89,5 +89,5 @@ def test_on_a_non_monotone_line_the_answer_is_still_a_feasible_index_beside_an_i
 def test_the_option_is_off_by_default_and_only_in_recommended_v22_and_later():
     assert not P.SwarmConfig().boundary_secant
     assert [v for v in P.VARIANTS if P.VARIANTS[v].boundary_secant] == [
-        'recommended-v22', 'recommended-v23', 'recommended-v24',
+        'recommended-v22', 'recommended-v23', 'recommended-v24', 'recommended-v25',
         'recommended']

@@ -84,8 +84,10 @@ VARIANT_STEPS = [
      {'boundary_secant': False}),
     ('recommended-v23', 'recommended-v22', {'slice_survey': 4}, {'slice_survey': 3}),
     ('recommended-v24', 'recommended-v23', {'slice_survey': 5}, {'slice_survey': 4}),
-    ('recommended', 'recommended-v24', {'peak_needs_valid_neighbours': True},
+    ('recommended-v25', 'recommended-v24', {'peak_needs_valid_neighbours': True},
      {'peak_needs_valid_neighbours': False}),
+    ('recommended', 'recommended-v25', {'cross_line_both_ways_on_tie': True},
+     {'cross_line_both_ways_on_tie': False}),
 ]
 
 

@@ -434,7 +434,7 @@ VARIANTS['recommended-v25'] = replace(VARIANTS['recommended-v24'],
 #: searches both directions (thirty-fourth round: with a low rating and a large minimum gas
 #: fraction the feasible part of the optimum's line lay on the side not searched;
 #: docs/optimizer.md).
-VARIANTS['recommended'] = VARIANTS['recommended-v25']
+VARIANTS['recommended'] = replace(VARIANTS['recommended-v25'], cross_line_both_ways_on_tie=True)
 
 
 def config_digest(config: SwarmConfig) -> str:
