@@ -42,6 +42,12 @@ def _run_record(engine):
             engine.counting.evaluated_designs()[0].tolist())
 
 
+def _runs_either_way(table, variant, option, seed=0):
+    """Run records (``_run_record``) of one seed with the bool ``option`` off, then on."""
+    return [_run_record(_engine_on(table, variant, seed=seed, **{option: value}))
+            for value in (False, True)]
+
+
 def _grid():
     return np.stack(np.meshgrid(*[np.arange(n) for n in SHAPE], indexing='ij'),
                     -1).reshape(-1, 4)

@@ -15,7 +15,7 @@ from hesa_optimizer_pkg.core import landscapes as LS
 from hesa_optimizer_pkg.core import oracle as orc
 from hesa_optimizer_pkg.core import pso as P
 import numpy as np
-from test_basin_climbs import _engine, _engine_on, _run_record
+from test_basin_climbs import _engine, _runs_either_way
 from test_slice_walk import _space
 
 LINE = (0, 0, None, 6)      # the line along the gear dimension (2) that the test searches
@@ -67,12 +67,8 @@ def test_runs_without_invalid_designs_are_unchanged():
     """A synthetic multimodal instance has no invalid design: every evaluation as before."""
     table = LS.synthetic_table('multimodal', [46])
     assert table.valid.all()
-    runs = {}
-    for option in (False, True):
-        engine = _engine_on(table, 'recommended-v25', seed=0,
-                            cross_line_both_ways_on_tie=option)
-        runs[option] = _run_record(engine)
-    assert runs[True] == runs[False]
+    off, on = _runs_either_way(table, 'recommended-v25', 'cross_line_both_ways_on_tie')
+    assert on == off
 
 
 def test_the_option_is_off_by_default_and_only_in_recommended():

@@ -13,7 +13,7 @@ counts as worse; docs/optimizer.md, thirty-third round.
 from hesa_optimizer_pkg.core import landscapes as LS
 from hesa_optimizer_pkg.core import pso as P
 import numpy as np
-from test_basin_climbs import _engine, _engine_on, _run_record
+from test_basin_climbs import _engine, _runs_either_way
 from test_interior_peak import _evaluate, _neighbours, CENTRE
 from test_peak_beside_boundary import _centre_top
 from test_slice_walk import _space
@@ -43,12 +43,8 @@ def test_runs_without_invalid_designs_are_unchanged():
     """A synthetic multimodal instance has no invalid design: every evaluation as before."""
     table = LS.synthetic_table('multimodal', [46])
     assert table.valid.all()
-    runs = {}
-    for option in (False, True):
-        engine = _engine_on(table, 'recommended-v24', seed=0,
-                            peak_needs_valid_neighbours=option)
-        runs[option] = _run_record(engine)
-    assert runs[True] == runs[False]
+    off, on = _runs_either_way(table, 'recommended-v24', 'peak_needs_valid_neighbours')
+    assert on == off
 
 
 def test_the_option_is_off_by_default_and_only_in_recommended():
