@@ -535,8 +535,6 @@ def main(argv=None):
         for c in cols:
             m = table.cycle_names.index(c)
             k, opt = table.optimum(m)
-            design = table.space.to_catalogue_units(table.space.values(table.space.unflat([k]))[0])
-            gap = table.second_best_gap(m)
             least_violation = float(table.violation[k, m])
             if not np.isfinite(least_violation):
                 # every design invalid (no model result): no optimum to find, nothing to score
@@ -545,6 +543,8 @@ def main(argv=None):
                 print('  %-5s NO VALID DESIGN: the twin gave no design a result (hesa sweep '
                       'prints why: its validity counts); column left out' % c)
                 continue
+            design = table.space.to_catalogue_units(table.space.values(table.space.unflat([k]))[0])
+            gap = table.second_best_gap(m)
             info['cycles'][c] = {'flat': k, 'objective': opt, 'design': design,
                                  'second_best_gap': gap, 'feasible': least_violation <= 0}
             if least_violation > 0:
