@@ -43,7 +43,7 @@ def test_an_isothermal_gas_matches_the_reference_and_closes_the_energy_balance()
     for name in BALANCE_TERMS:
         assert np.all(np.isfinite(getattr(res, name))), name
     assert np.abs(res.energy_residual()).max() <= 1e-6
-    # continuous in the index: 1 + 1e-7 takes the same branch's neighbour
+    # continuous in the index: at 1 + 1e-7 the expm1 form (not the series) gives the same
     res_near = evaluate(near, rows, cycles)
     np.testing.assert_allclose(res.eta_r, res_near.eta_r, atol=1e-8)
     # and the independent solve_ivp reference (no gas energy in it) gives the same eta_r, c_pk
