@@ -92,7 +92,7 @@ O_PERIODS = 14      # periods integrated (Newton iterations + measured period)
 O_RES = 15          # final scaled periodicity residual
 O_DEKIN = 16        # change of 0.5 q^2 / a over the period (rotor kinetic term)
 O_DEGAS = 17        # change of the gas energies W_H + W_L over the period
-O_STIFF = 18        # max over nodes of h * spectral radius of the Jacobian (RK4 step quality)
+O_STIFF = 18        # max of h * spectral radius of the Jacobian over nodes and Coulomb spans
 O_E_Q2 = 19         # integral q^2 dt (viscous, eddy and electrical terms)
 O_E_DP2 = 20        # integral dP_m^2 dt (slip term)
 O_E_QS = 21         # integral q s(q) dt (Coulomb terms)
@@ -221,6 +221,30 @@ def _spectral_radius(j00, j10, j11):
     return math.sqrt(det)
 
 
+@njit(cache=True, inline='always', error_model='numpy')
+def _coulomb_step_radius(q0, q2, q3, q4, q1, j00, j10, c):
+    """
+    Spectral radius of one RK4 step with the Coulomb terms at their steepest in the step.
+
+    The smooth sign s(q) has its slope c_C / q_eps at q = 0, sharp where q_eps is small, so
+    the Jacobian at the nodes misses a step whose stages jump across q = 0 (a shaft that a
+    large drag torque stalls): RK4 then settles on a spurious periodic orbit whose energy
+    does not balance.  This takes d/dq of -c_C s(q) at the |q| nearest 0 among the step's
+    stage values (0 if they change sign), with the node's other Jacobian entries.
+    """
+    lo = min(q0, q2, q3, q4, q1)
+    hi = max(q0, q2, q3, q4, q1)
+    q_near = 0.0
+    if lo > 0.0:
+        q_near = lo
+    elif hi < 0.0:
+        q_near = -hi
+    qe = c[C_QEPS]
+    den = math.sqrt(q_near * q_near + qe * qe)
+    j11 = -c[C_B] - c[C_COUL] * qe * qe / (den * den * den)
+    return _spectral_radius(j00, j10, j11)
+
+
 #: Below this |r - 1| the gas work takes its series about the isothermal limit (r = 1).
 ISOTHERMAL_SERIES_BELOW = 1e-8
 
@@ -285,6 +309,7 @@ def integrate_period(v0, q0, c, z, vel, qp, dpf, h, n_steps, want_jac, mon, out,
     w1 = h / 6.0
     w2 = h / 3.0
     hh = 0.5 * h
+    coul = c[C_COUL] if c[C_EXTRA] > 0.0 else 0.0
     for n in range(n_steps):
         j0 = 2 * n
         jm = j0 + 1
@@ -309,6 +334,9 @@ def integrate_period(v0, q0, c, z, vel, qp, dpf, h, n_steps, want_jac, mon, out,
         rho = _spectral_radius(j00, kk, j11)
         if rho > max_rho:
             max_rho = rho
+        q_n = q
+        j00_n = j00
+        kk_n = kk
         e_acc += w1 * dp * qp[j0]
         e_hyd += w1 * dp * q
         e_q2 += w1 * q * q
@@ -406,6 +434,10 @@ def integrate_period(v0, q0, c, z, vel, qp, dpf, h, n_steps, want_jac, mon, out,
         q += w1 * (k1q + 2.0 * (k2q + k3q) + k4q)
         if not (math.isfinite(v) and math.isfinite(q)):
             return R_NON_FINITE
+        if coul > 0.0:
+            rho = _coulomb_step_radius(q_n, q2, q3, q4, q, j00_n, kk_n, c)
+            if rho > max_rho:
+                max_rho = rho
     # end node (= start node of the next period)
     jn = 2 * n_steps
     code, kv, kq, dp, p_h, p_l, g_h, g_l, kk, j00, j11, s = _rates(v, q, z[jn], qp[jn], c, False)
