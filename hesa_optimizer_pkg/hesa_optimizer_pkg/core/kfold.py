@@ -42,7 +42,8 @@ from .landscapes import read_sweep
 from .oracle import CountingOracle, CycleOracle, cycles_array
 from .pso import check_objective, config_differences, config_record, hi_pso, resolve_config
 from .results import KFoldChoice, KFoldGroup, KFoldResult, KFoldTest
-from .twin import robust_designs, study_cycles, sweep_path
+from .twin import robust_designs, study_cycles, sweep_code_fingerprint, sweep_path, \
+    twin_code_fingerprint
 
 POOL_FORMAT = 'hesa-kfold-memory-pool'
 POOL_VERSION = 1
@@ -71,13 +72,17 @@ def robust_from_sweep(params, names: Sequence[str],
                       objective: str = 'eta_r') -> Optional[Dict[str, object]]:
     """Best mean and best worst-case ``objective`` over ``names`` from the cached sweep.
 
-    None when no sweep of the same parameters exists.  The entries keep the pool's keys
-    ``mean_eta_r`` / ``min_eta_r`` for eta_r and add ``mean`` / ``min`` (of ``objective``).
+    None when no sweep of the same parameters, made by this twin code (its recorded digest),
+    exists: a sweep of an older model is not shown as this one's.  The entries keep the
+    pool's keys ``mean_eta_r`` / ``min_eta_r`` for eta_r and add ``mean`` / ``min`` (of
+    ``objective``).
     """
     if params is None:
         return None
     path = sweep_path(params)
     if not path.exists():
+        return None
+    if sweep_code_fingerprint(path) != twin_code_fingerprint():
         return None
     df, fingerprint = read_sweep(path)
     if fingerprint not in (None, params.fingerprint()):

@@ -33,8 +33,8 @@ import numpy as np
 from .compare import argbest, relative_violation
 from .oracle import TableOracle
 from .space import LearningSpace, study_space
-from .twin import DutyCycle, load_parameters, run_sweep, STUDY_DUTY_CYCLES, sweep_path, \
-    TwinParameters
+from .twin import CODE_FINGERPRINT_KEY, DutyCycle, load_parameters, run_sweep, \
+    STUDY_DUTY_CYCLES, sweep_code_fingerprint, sweep_path, twin_code_fingerprint, TwinParameters
 
 __all__ = ['FINGERPRINT_KEY', 'LANDSCAPES', 'Landscape', 'LandscapeTable', 'build',
            'cached_sweep', 'halves', 'read_sweep', 'synthetic_table', 'table_from_sweep']
@@ -129,12 +129,13 @@ def _cycles_suffix(cycles: Mapping[str, DutyCycle]) -> str:
 
 
 def write_sweep(df, path: Path, fingerprint: str) -> None:
-    """Write a sweep atomically (temp + rename) with its parameters' fingerprint."""
+    """Write a sweep atomically (temp + rename) with its parameters' and twin code's digests."""
     import pyarrow as pa
     import pyarrow.parquet as pq
     table = pa.Table.from_pandas(df, preserve_index=False)
     meta = dict(table.schema.metadata or {})
     meta[FINGERPRINT_KEY] = fingerprint.encode()
+    meta[CODE_FINGERPRINT_KEY.encode()] = twin_code_fingerprint().encode()
     table = table.replace_schema_metadata(meta)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=path.name + '.', suffix='.tmp', dir=str(path.parent))
@@ -160,10 +161,16 @@ def read_sweep(path):
 
 def cached_sweep(params: TwinParameters, cycles: Optional[Mapping[str, DutyCycle]] = None,
                  progress: bool = False):
-    """Return the full sweep of ``params`` on ``cycles``, from the data folder when cached."""
+    """
+    Return the full sweep of ``params`` on ``cycles``, from the data folder when cached.
+
+    A cached sweep is reused only when the twin code that made it is this one (its recorded
+    digest, :func:`~.twin.twin_code_fingerprint`); otherwise it is computed again and
+    replaced, so a fixed kernel never serves results of the old one.
+    """
     cycles = dict(STUDY_DUTY_CYCLES if cycles is None else cycles)
     path = sweep_path(params, _cycles_suffix(cycles))
-    if path.exists():
+    if path.exists() and sweep_code_fingerprint(path) == twin_code_fingerprint():
         df, _ = read_sweep(path)
         return df, path
     df = run_sweep(params, cycles, None, progress=progress)

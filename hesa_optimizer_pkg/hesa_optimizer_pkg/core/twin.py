@@ -10,27 +10,28 @@ the coupling between the two cores is visible in one file.
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import pathlib
 from typing import Dict, Mapping, Optional, Sequence, Tuple
 
-from hesa_twin_pkg import core as twin_core
 from hesa_twin_pkg.core import batch, design, model
 from hesa_twin_pkg.core import catalogue
 from hesa_twin_pkg.core.catalogue import DutyCycle, STUDY_DUTY_CYCLES
 from hesa_twin_pkg.core.parameters import load_parameters, ParameterError, TwinParameters
 from hesa_twin_pkg.core.paths import data_dir
-from hesa_twin_pkg.core.sweep import robust_designs, run_sweep
+from hesa_twin_pkg.core.revision import code_fingerprint, CODE_FINGERPRINT_KEY
+from hesa_twin_pkg.core.sweep import read_fingerprint, robust_designs, run_sweep
 import numpy as np
 
 from . import space as _space
 from .space import LearningSpace
 
 __all__ = [
-    'DutyCycle', 'METRIC_FIELDS', 'OBJECTIVES', 'ParameterError', 'STUDY_DUTY_CYCLES',
-    'TwinEvaluator', 'TwinParameters', 'cycles_array', 'data_dir', 'load_parameters',
+    'CODE_FINGERPRINT_KEY', 'DutyCycle', 'METRIC_FIELDS', 'OBJECTIVES', 'ParameterError',
+    'STUDY_DUTY_CYCLES', 'TwinEvaluator', 'TwinParameters', 'cycles_array', 'data_dir',
+    'load_parameters',
     'parameters_fingerprint', 'resolve_cycle', 'robust_designs', 'run_sweep', 'study_cycles',
-    'study_candidates', 'study_space', 'sweep_path', 'twin_code_fingerprint',
+    'study_candidates', 'study_space', 'sweep_code_fingerprint', 'sweep_path',
+    'twin_code_fingerprint',
 ]
 
 #: Metrics of the twin's ``BatchResult`` copied into results and memory pools.
@@ -99,11 +100,12 @@ def parameters_fingerprint(params: TwinParameters) -> str:
 
 def twin_code_fingerprint() -> str:
     """Digest of the twin core's sources (so caches notice a changed model)."""
-    h = hashlib.sha256()
-    for f in sorted(pathlib.Path(twin_core.__file__).parent.glob('*.py')):
-        h.update(f.name.encode())
-        h.update(f.read_bytes())
-    return h.hexdigest()[:16]
+    return code_fingerprint()
+
+
+def sweep_code_fingerprint(path) -> Optional[str]:
+    """Return the twin code's digest recorded in a sweep file (None: not recorded)."""
+    return read_fingerprint(path, key=CODE_FINGERPRINT_KEY)
 
 
 def sweep_path(params: TwinParameters, suffix: str = '') -> pathlib.Path:

@@ -30,6 +30,7 @@ from .catalogue import learning_space_grid, STUDY_DUTY_CYCLES
 from .design import DESIGN_FIELDS, grid_designs
 from .parameters import load_parameters, PRESET_RESOURCES
 from .paths import data_dir
+from .revision import code_fingerprint, CODE_FINGERPRINT_KEY
 from .validity import Validity
 
 #: objectives a sweep can optimize (BatchResult metrics)
@@ -69,6 +70,7 @@ def write_parquet(df, path, params, objective='eta_r'):
     table = pa.Table.from_pandas(df, preserve_index=False)
     meta = dict(table.schema.metadata or {})
     meta.update({FINGERPRINT_KEY.encode(): params.fingerprint().encode(),
+                 CODE_FINGERPRINT_KEY.encode(): code_fingerprint().encode(),
                  PRESET_KEY.encode(): params.preset.encode(),
                  OBJECTIVE_KEY.encode(): objective.encode()})
     table = table.replace_schema_metadata(meta)
@@ -86,11 +88,16 @@ def write_parquet(df, path, params, objective='eta_r'):
     return path
 
 
-def read_fingerprint(path):
-    """Return the parameters fingerprint recorded in a sweep's Parquet file (or None)."""
+def read_fingerprint(path, key=FINGERPRINT_KEY):
+    """
+    Return the parameters fingerprint recorded in a sweep's Parquet file (or None).
+
+    ``key=CODE_FINGERPRINT_KEY`` returns the twin code's digest that made it instead (None
+    for a sweep written before sweeps recorded it).
+    """
     import pyarrow.parquet as pq
     meta = pq.read_schema(path).metadata or {}
-    value = meta.get(FINGERPRINT_KEY.encode())
+    value = meta.get(key.encode())
     return value.decode() if value is not None else None
 
 
