@@ -53,6 +53,18 @@ import numpy as np
 
 DEFAULT_BUDGETS = (0.25, 0.5, 1.0, 2.0)
 NEAR = (1e-6, 1e-5)
+#: An exact hit may fall short of the optimum by this fraction of it: rounding, not a worse
+#: design.  Designs of the same physics tie only up to rounding (in the study preset, equal
+#: D_m / n_g: 10 cc/rev at 4.0 and 12.5 cc/rev at 5.0 differ by 3.3e-16 in eta_r); designs
+#: that differ physically differ by far more (1e-9 and up on the twins).
+EXACT_TIE_RTOL = 1e-12
+
+
+def exact_hit(objective, optimum):
+    """Return whether a feasible best ``objective`` is the optimum (up to rounding)."""
+    return float(objective) >= float(optimum) - EXACT_TIE_RTOL * abs(float(optimum))
+
+
 #: Points of the anytime curves (unique evaluations).
 CURVE_POINTS = (10, 20, 50, 100, 200, 300, 413, 600, 826, 1200, 1652, 2500, 4131)
 
@@ -338,7 +350,8 @@ def task(args):
 
         def hits(best, regret):
             feasible = best is not None and best.violation <= 0
-            return (feasible and best.objective >= opt, feasible and regret <= NEAR[0],
+            return (feasible and exact_hit(best.objective, opt),
+                    feasible and regret <= NEAR[0],
                     feasible and regret <= NEAR[1])
 
     curve = [regret_at(b)[1] for b in CURVE_POINTS if b <= max(budgets_n)]

@@ -27,7 +27,7 @@ import sys
 from hesa_optimizer_pkg.core import landscapes as LS
 from hesa_optimizer_pkg.core import oracle as orc
 from hesa_optimizer_pkg.core import pso as P
-from optimizer_benchmark import run_seed, write_results     # the benchmark's seeds, writer
+from optimizer_benchmark import exact_hit, run_seed, write_results  # seeds, hit rule, writer
 
 CLASSES = ('climbed-left', 'seen-not-climbed', 'never-seen', 'stopped-early')
 
@@ -44,7 +44,7 @@ def census_run(table, m, variant, seed, budget, ends=None):
     engine.solve()
     best = oracle.best_key
     hit = bool(best is not None and table.violation[best, m] <= 0
-               and table.objective[best, m] >= opt)
+               and exact_hit(table.objective[best, m], opt))
     basin = ends == k_opt
     flat = oracle.evaluated_designs()[0]
     seen = int(basin[flat].sum())

@@ -110,3 +110,22 @@ def test_a_column_without_any_valid_design_is_left_out_with_the_reason(
                        'random', '--budgets', '1', '--output', str(alone)]) == 2
     assert 'no column to run (rated-0.55mpa C2: no valid design)' in capsys.readouterr().err
     assert not alone.exists()
+
+
+def test_an_exact_hit_allows_rounding_between_designs_of_the_same_physics(bench):
+    """In the study preset only D_m / n_g matters: two such designs tie up to rounding."""
+    from hesa_optimizer_pkg.core.twin import STUDY_DUTY_CYCLES
+    from hesa_twin_pkg.core.batch import evaluate
+    from hesa_twin_pkg.core.design import grid_designs
+    params = load_parameters()
+    pair = np.array([[0.025, 10e-6, 5.6, 0.24], [0.025, 12.5e-6, 7.0, 0.24]])  # 1.786 cc/rev
+    res = evaluate(params, grid_designs(params, pair), [STUDY_DUTY_CYCLES['C2']])
+    assert res.valid.all()
+    high, low = res.eta_r.max(), res.eta_r.min()
+    assert 0 < high - low <= 1e-14 * high    # the same design, up to rounding (6.7e-16)
+    assert bench.exact_hit(low, high) and bench.exact_hit(high, high)
+    # a design that differs physically (the next gear ratio) is not one
+    other = evaluate(params, grid_designs(params, pair[:1] + [0, 0, 0.1, 0]),
+                     [STUDY_DUTY_CYCLES['C2']]).eta_r[0, 0]
+    worse, best = sorted([other, high])
+    assert best - worse > 1e-9 and not bench.exact_hit(worse, best)
