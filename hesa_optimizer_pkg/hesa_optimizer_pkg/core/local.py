@@ -144,6 +144,9 @@ class LocalPhases:
         self.crossed = False          # the last walk's cross lines moved the target
         steps = np.eye(self.space.dim, dtype=np.int64)
         self.axis_steps = np.concatenate([steps, -steps])     # +-1 along each axis
+        self.ridge_done = set()       # best designs whose ratio ridge was climbed
+        self.ratio_only = None        # only n_g / D_m matters: unknown (None), True, False
+        self._ratio_axis = None       # (D_m index, n_g index, rank) of the sorted ratios
 
     def _in_box(self, designs) -> np.ndarray:
         """Which rows of designs (N, dim indices) lie inside the box."""
@@ -734,14 +737,25 @@ class LocalPhases:
         Returns (ok, index, feasible).  Assumes the line is unimodal (feasible interval with
         one objective peak); every probe is offered, so a wrong guess costs evaluations only.
         """
-        n = int(self.shape[i])
         probe = pos.copy()
+
+        def design(t):
+            probe[i] = t
+            return probe
+
+        return self._climb_line(design, int(pos[i]), int(self.shape[i]))
+
+    def _climb_line(self, design, start: int, n: int):
+        """Climb a line of n designs, ``design(t)`` for t in 0..n-1, from t = start.
+
+        Gallop uphill by Deb's rule, then a ternary search; returns (ok, t, feasible) as
+        :meth:`_line_climb` does (the line need not be an axis: :meth:`ratio_ridge`).
+        """
         seen = {}
 
         def val(t):
             if t not in seen:
-                probe[i] = t
-                ok, obj, viol = self._evaluate_one(probe)
+                ok, obj, viol = self._evaluate_one(design(t))
                 if not ok:
                     return None
                 seen[t] = (obj, viol)
@@ -750,7 +764,7 @@ class LocalPhases:
         def wins(a, b):
             return bool(better(*seen[a], *seen[b]))
 
-        best = int(pos[i])
+        best = int(start)
         if val(best) is None:
             return False, None, False
         direction = 0
@@ -792,6 +806,163 @@ class LocalPhases:
                 if wins(t, best):
                     best = t
         return True, best, seen[best][1] <= 0
+
+    #: two designs answer alike when their objectives and violations agree to this
+    #: (relative); equal-ratio designs of the study preset agree to ~1e-15, of the
+    #: gear-motor preset (Wilson terms of D_m itself) to ~1e-4
+    RATIO_TIE_RTOL = 1e-9
+
+    def _ratio_dims(self):
+        names = self.space.names
+        if 'motor_displacement_m3' not in names or 'gear_ratio' not in names:
+            return None
+        return names.index('motor_displacement_m3'), names.index('gear_ratio')
+
+    def _ratio_line(self):
+        """Return the (D_m, n_g) pairs by n_g / D_m, one per distinct ratio, and each rank."""
+        if self._ratio_axis is None:
+            i_d, i_n = self._ratio_dims()
+            d_vals = self.space.candidates[i_d]
+            n_vals = self.space.candidates[i_n]
+            ratio = (n_vals[None, :] / d_vals[:, None]).ravel()
+            order = np.argsort(ratio, kind='stable')
+            r = ratio[order]
+            new = np.concatenate([[True], np.diff(r) > self.RATIO_TIE_RTOL * r[1:]])
+            group = np.cumsum(new) - 1
+            rank = np.empty(ratio.size, dtype=np.int64)
+            rank[order] = group
+            first = order[new]
+            self._ratio_axis = (first // n_vals.size, first % n_vals.size,
+                                rank.reshape(d_vals.size, n_vals.size))
+        return self._ratio_axis
+
+    def _ratio_pairs(self, center):
+        """Yield pairs (a design of center's n_g line, another (D_m, n_g) of the same ratio)."""
+        i_d, i_n = self._ratio_dims()
+        _, _, rank = self._ratio_line()
+        d = int(center[i_d])
+        for n2 in sorted(range(rank.shape[1]), key=lambda j: (abs(j - int(center[i_n])), j)):
+            for d3, n3 in np.argwhere(rank == rank[d, n2]):
+                if d3 != d:
+                    a = center.copy()
+                    a[i_n] = n2
+                    b = center.copy()
+                    b[i_d], b[i_n] = d3, n3
+                    yield a, b
+                    break
+
+    #: equal-ratio pairs the check may evaluate before it gives up (both invalid: no answer)
+    RATIO_CHECK_PAIRS = 4
+
+    def _check_ratio_only(self, center) -> Optional[bool]:
+        """
+        Evaluate equal-ratio pairs near center until one has a model result; None: budget spent.
+
+        A pair of two invalid designs (no model result) says nothing and the next is taken,
+        up to RATIO_CHECK_PAIRS; the first pair with a result decides.
+        """
+        tol = self.RATIO_TIE_RTOL
+        for n_pair, pair in enumerate(self._ratio_pairs(center)):
+            if n_pair >= self.RATIO_CHECK_PAIRS:
+                break
+            answers = []
+            for design in pair:
+                ok, obj, viol = self._evaluate_one(design)
+                if not ok:
+                    return None
+                answers.append((obj, viol))
+            (o1, v1), (o2, v2) = answers
+            if not (np.isfinite(v1) or np.isfinite(v2)):
+                continue
+            return bool(abs(o1 - o2) <= tol * max(1.0, abs(o1))
+                        and np.isfinite(v1) and np.isfinite(v2)
+                        and abs(v1 - v2) <= tol * max(1.0, abs(v1)))
+        return False
+
+    def ratio_ridge(self) -> bool:
+        """
+        Climb the n_g / D_m line of every k_t from the target, if only the ratio matters.
+
+        In the twin's study preset the motor and gearbox enter through n_g / D_m alone, so the
+        landscape is a function of (bore, ratio, k_t) whose top is a flat ridge across k_t:
+        which catalogue design is best there depends on how near each k_t's best ratio falls
+        to a catalogue ratio (a few 1e-6 apart), and axis climbs end on another k_t's.  The
+        assumption is checked once per run on one equal-ratio pair (dropped for the run when
+        the pair answers differently, as in the gear-motor preset or a synthetic landscape).
+        Then, nearest k_t first and warm-started from its neighbour's answer, each k_t's
+        ratio line (every distinct ratio, sorted) is climbed.  False when the run must stop.
+        """
+        eng = self.engine
+        best = eng.target
+        if (best.idx is None or best.viol > 0 or self.ratio_only is False
+                or self._ratio_dims() is None):
+            return True
+        key = self.flat_key(best.idx)
+        if key in self.ridge_done:
+            return True
+        self.ridge_done.add(key)
+        center = np.array(best.idx, dtype=np.int64)
+        if self.ratio_only is None:
+            self.ratio_only = self._check_ratio_only(center)
+            if self.ratio_only is None:
+                return False
+            if not eng.tick('ratio-check', self.space.values(center[None, :])):
+                return False
+            if not self.ratio_only:
+                return True
+        i_d, i_n = self._ratio_dims()
+        axis_d, axis_n, rank = self._ratio_line()
+        names = self.space.names
+        i_k = names.index('torque_constant_nm_per_a') if (
+            'torque_constant_nm_per_a' in names) else None
+        k0 = int(center[i_k]) if i_k is not None else 0
+        n_k = int(self.shape[i_k]) if i_k is not None else 1
+        t_center = int(rank[center[i_d], center[i_n]])
+        for side in (1, -1):
+            t_start = t_center
+            for k in (range(k0, n_k) if side > 0 else range(k0 - 1, -1, -1)):
+                probe = center.copy()
+                if i_k is not None:
+                    probe[i_k] = k
+
+                def design(t, probe=probe):
+                    probe[i_d], probe[i_n] = axis_d[t], axis_n[t]
+                    return probe
+
+                ok, t_best = self._line_answer(design, t_start, axis_d.size)
+                if not eng.tick('ratio-ridge', self.space.values(probe[None, :])):
+                    return False
+                if not ok:
+                    return False
+                if t_best is not None:
+                    t_start = t_best
+        return True
+
+    def _line_answer(self, design, t_start: int, n: int):
+        """Best feasible t of a line from t_start: climb, first back into the feasible set.
+
+        An infeasible start searches for the feasible set's edge (below first, then above;
+        :func:`boundary_search`) and climbs from there.  Returns (ok, t or None).
+        """
+        def feas(t):
+            ok, _, viol = self._evaluate_one(design(t))
+            return ok, ok and viol <= 0
+
+        ok, feasible = feas(t_start)
+        if not ok:
+            return False, None
+        if not feasible:
+            for d in (1, -1):
+                ok, good = boundary_search(t_start, d, n, feas)
+                if not ok:
+                    return False, None
+                if good is not None:
+                    t_start = good
+                    break
+            else:
+                return True, None
+        ok, t_best, feasible = self._climb_line(design, t_start, n)
+        return ok, (t_best if ok and feasible else None)
 
     def climb(self) -> bool:
         """Line climbs along every axis from the target until a whole pass stays put.
@@ -999,6 +1170,9 @@ class LocalPhases:
                 self.polished.add(('trace', start))
                 if not eng.tick('trace', self.space.values(eng.target.idx[None, :])):
                     return False
+            if self.cfg.ratio_ridge and eng.coords.discrete and not self.ratio_ridge():
+                eng.stop_reason = eng.stop_reason or StopReason.BUDGET_EXHAUSTED
+                return False
             self.crossed = False
             if self.walk_enabled and not self.walk():
                 eng.stop_reason = eng.stop_reason or StopReason.BUDGET_EXHAUSTED
