@@ -897,11 +897,17 @@ class LocalPhases:
         if (best.idx is None or best.viol > 0 or self.ratio_only is False
                 or self._ratio_dims() is None):
             return True
-        key = self.flat_key(best.idx)
+        center = np.array(best.idx, dtype=np.int64)
+        i_d, i_n = self._ratio_dims()
+        names = self.space.names
+        i_k = names.index('torque_constant_nm_per_a') if (
+            'torque_constant_nm_per_a' in names) else None
+        # once per value of the other dimensions (the bore): the scan covers every ratio
+        # and k_t, so a target it moved to needs none
+        key = tuple(int(v) for j, v in enumerate(center) if j not in (i_d, i_n, i_k))
         if key in self.ridge_done:
             return True
         self.ridge_done.add(key)
-        center = np.array(best.idx, dtype=np.int64)
         if self.ratio_only is None:
             self.ratio_only = self._check_ratio_only(center)
             if self.ratio_only is None:
@@ -910,11 +916,7 @@ class LocalPhases:
                 return False
             if not self.ratio_only:
                 return True
-        i_d, i_n = self._ratio_dims()
         axis_d, axis_n, rank = self._ratio_line()
-        names = self.space.names
-        i_k = names.index('torque_constant_nm_per_a') if (
-            'torque_constant_nm_per_a' in names) else None
         k0 = int(center[i_k]) if i_k is not None else 0
         n_k = int(self.shape[i_k]) if i_k is not None else 1
         t_center = int(rank[center[i_d], center[i_n]])

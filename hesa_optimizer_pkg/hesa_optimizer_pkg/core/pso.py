@@ -237,7 +237,7 @@ class SwarmConfig:
     #: in a polish, after the boundary trace, when the evaluations show that only the
     #: ratio n_g / D_m matters (two designs of one bore and k_t with the same ratio answer
     #: alike, as in the twin's study preset), climb the ratio line of every k_t from the
-    #: target (:meth:`.local.LocalPhases.ratio_ridge`); once per target design
+    #: target (:meth:`.local.LocalPhases.ratio_ridge`); once per bore
     ratio_ridge: bool = False
     #: once a basin climb has ended at an interior peak: evaluate this many scrambled-Sobol
     #: designs (once per run) and climb peak_climbs basin seeds before every later polish
