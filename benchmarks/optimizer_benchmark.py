@@ -244,8 +244,10 @@ HI_PSO_METHODS = {
     # thirty-fourth round: a cross line between two invalid neighbours searched both ways
     'recommended-v25': ('recommended-v25', {}),
     'try-both-ways': ('recommended-v25', {'cross_line_both_ways_on_tie': True}),
-    # thirty-fifth round: the ratio ridge of the study preset (only n_g / D_m matters)
-    'try-ratio-ridge': ('recommended', {'ratio_ridge': True}),
+    # thirty-fifth round: the ratio ridge of the study preset (only n_g / D_m matters;
+    # try-ratio-ridge, recommended-v26 with ratio_ridge, became `recommended`)
+    'recommended-v26': ('recommended-v26', {}),
+    'try-ratio-ridge': ('recommended-v26', {'ratio_ridge': True}),
 }
 MAIN_METHODS = ('recommended', 'hi-pso-improved', 'hi-pso-study', 'pso', 'scipy-de',
                 'pymoo-pso', 'optuna-tpe', 'random')

@@ -129,8 +129,12 @@ CASES = (
     ('valid-peak-long', 'hi-pso', 'recommended-v25', 3000, {}),
     # recorded when a cross line between two invalid neighbours began to search both ways
     # (2026-12-24, thirty-fourth round)
-    ('both-ways-budget', 'hi-pso', 'recommended', 400, {}),
-    ('both-ways-long', 'hi-pso', 'recommended', 3000, {}),
+    ('both-ways-budget', 'hi-pso', 'recommended-v26', 400, {}),
+    ('both-ways-long', 'hi-pso', 'recommended-v26', 3000, {}),
+    # recorded when the ratio ridge became part of `recommended` (2026-12-25, thirty-fifth
+    # round; the synthetic evaluator is no ratio landscape: its check costs the evaluations)
+    ('ratio-ridge-budget', 'hi-pso', 'recommended', 400, {}),
+    ('ratio-ridge-long', 'hi-pso', 'recommended', 3000, {}),
 )
 SEEDS = (0, 1, 7)
 

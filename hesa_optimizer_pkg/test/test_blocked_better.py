@@ -100,7 +100,7 @@ def test_the_option_is_off_by_default_and_in_earlier_variants():
     assert [v for v in P.VARIANTS if P.VARIANTS[v].climb_trace_blocked_better] == [
         'recommended-v18', 'recommended-v19', 'recommended-v20', 'recommended-v21',
         'recommended-v22', 'recommended-v23', 'recommended-v24', 'recommended-v25',
-        'recommended']
+        'recommended-v26', 'recommended']
 
 
 def test_blocked_above_reads_only_the_evaluations_held():

@@ -90,4 +90,4 @@ def test_the_option_is_off_by_default_and_only_in_recommended_v22_and_later():
     assert not P.SwarmConfig().boundary_secant
     assert [v for v in P.VARIANTS if P.VARIANTS[v].boundary_secant] == [
         'recommended-v22', 'recommended-v23', 'recommended-v24', 'recommended-v25',
-        'recommended']
+        'recommended-v26', 'recommended']

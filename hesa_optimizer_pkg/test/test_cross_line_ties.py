@@ -71,7 +71,7 @@ def test_runs_without_invalid_designs_are_unchanged():
     assert on == off
 
 
-def test_the_option_is_off_by_default_and_only_in_recommended():
+def test_the_option_is_off_by_default_and_only_in_recommended_v26_and_later():
     assert not P.SwarmConfig().cross_line_both_ways_on_tie
     assert [v for v in P.VARIANTS if P.VARIANTS[v].cross_line_both_ways_on_tie] == [
-        'recommended']
+        'recommended-v26', 'recommended']

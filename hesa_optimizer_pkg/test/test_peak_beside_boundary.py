@@ -107,4 +107,4 @@ def test_the_option_is_off_by_default_and_in_earlier_variants():
     assert not P.SwarmConfig().peak_beside_boundary
     assert [v for v in P.VARIANTS if P.VARIANTS[v].peak_beside_boundary] == [
         CHOSEN, 'recommended-v20', 'recommended-v21', 'recommended-v22', 'recommended-v23',
-        'recommended-v24', 'recommended-v25', 'recommended']
+        'recommended-v24', 'recommended-v25', 'recommended-v26', 'recommended']

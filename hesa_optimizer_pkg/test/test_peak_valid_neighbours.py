@@ -50,4 +50,4 @@ def test_runs_without_invalid_designs_are_unchanged():
 def test_the_option_is_off_by_default_and_only_in_recommended():
     assert not P.SwarmConfig().peak_needs_valid_neighbours
     assert [v for v in P.VARIANTS if P.VARIANTS[v].peak_needs_valid_neighbours] == [
-        'recommended-v25', 'recommended']
+        'recommended-v25', 'recommended-v26', 'recommended']

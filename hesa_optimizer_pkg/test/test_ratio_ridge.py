@@ -132,5 +132,6 @@ def test_the_ratio_line_holds_every_distinct_ratio_once(name):
     assert rank.max() + 1 == axis_d.size < all_ratios.size      # equal ratios share a rank
 
 
-def test_the_option_is_off_by_default():
+def test_the_option_is_off_by_default_and_only_in_recommended():
     assert not P.SwarmConfig().ratio_ridge
+    assert [v for v in P.VARIANTS if P.VARIANTS[v].ratio_ridge] == ['recommended']

@@ -147,7 +147,7 @@ def test_the_option_is_validated_and_only_in_recommended():
     assert not P.SwarmConfig().surrogate_picks
     assert [v for v in P.VARIANTS if P.VARIANTS[v].surrogate_picks] == [
         'recommended-v20', 'recommended-v21', 'recommended-v22', 'recommended-v23',
-        'recommended-v24', 'recommended-v25', 'recommended']
+        'recommended-v24', 'recommended-v25', 'recommended-v26', 'recommended']
     with pytest.raises(RequestError, match='surrogate_picks'):
         P.SwarmConfig(surrogate_picks=-1)
     with pytest.raises(RequestError, match='surrogate_fit_max'):
@@ -198,7 +198,7 @@ def test_the_schedule_is_validated_and_only_in_recommended():
     assert not P.SwarmConfig().surrogate_growth
     assert [v for v in P.VARIANTS if P.VARIANTS[v].surrogate_growth] == [
         'recommended-v21', 'recommended-v22', 'recommended-v23', 'recommended-v24',
-        'recommended-v25', 'recommended']
+        'recommended-v25', 'recommended-v26', 'recommended']
     for bad in (-0.1, float('nan'), float('inf')):
         with pytest.raises(RequestError, match='surrogate_growth'):
             P.SwarmConfig(surrogate_growth=bad)

@@ -438,8 +438,13 @@ VARIANTS['recommended-v25'] = replace(VARIANTS['recommended-v24'],
 #: recommended-v25 whose cross line from an infeasible design between two invalid ones
 #: searches both directions (thirty-fourth round: with a low rating and a large minimum gas
 #: fraction the feasible part of the optimum's line lay on the side not searched;
-#: docs/optimizer.md).
-VARIANTS['recommended'] = replace(VARIANTS['recommended-v25'], cross_line_both_ways_on_tie=True)
+#: docs/optimizer.md), kept for comparison.
+VARIANTS['recommended-v26'] = replace(VARIANTS['recommended-v25'],
+                                      cross_line_both_ways_on_tie=True)
+#: recommended-v26 that climbs every k_t's n_g / D_m line where only that ratio matters
+#: (thirty-fifth round: on study-preset twins with a large minimum gas fraction the optimum
+#: sits on a ridge across k_t, flat to a few 1e-6; docs/optimizer.md).
+VARIANTS['recommended'] = replace(VARIANTS['recommended-v26'], ratio_ridge=True)
 
 
 def config_digest(config: SwarmConfig) -> str:
