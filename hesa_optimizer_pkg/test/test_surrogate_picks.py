@@ -139,7 +139,9 @@ def test_the_needle_of_s533_is_found_more_often():
 def test_the_option_off_gives_v19_run_for_run():
     """Without surrogate picks, recommended makes every evaluation v19 makes (one run)."""
     table = LS.synthetic_table('multimodal', [533])
-    off = _run_record(_engine_on(table, 'recommended', seed=4, surrogate_picks=0))
+    # (the ratio ridge's check spends two evaluations on any landscape: off here too)
+    off = _run_record(_engine_on(table, 'recommended', seed=4, surrogate_picks=0,
+                                 ratio_ridge=False))
     assert off == _run_record(_engine_on(table, PLAIN, seed=4))
 
 
@@ -187,7 +189,7 @@ def test_the_schedule_leaves_runs_whose_asks_are_far_apart_as_they_were():
     """
     table = LS.synthetic_table('multimodal', [533])
     for seed in range(3):
-        grown = _engine_on(table, 'recommended', seed=seed)
+        grown = _engine_on(table, 'recommended', seed=seed, ratio_ridge=False)
         every = _engine_on(table, 'recommended-v20', seed=seed)
         assert _run_record(grown) == _run_record(every)
         assert grown.surrogate_asks == every.surrogate_asks

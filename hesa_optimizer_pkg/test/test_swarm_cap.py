@@ -86,8 +86,9 @@ VARIANT_STEPS = [
     ('recommended-v24', 'recommended-v23', {'slice_survey': 5}, {'slice_survey': 4}),
     ('recommended-v25', 'recommended-v24', {'peak_needs_valid_neighbours': True},
      {'peak_needs_valid_neighbours': False}),
-    ('recommended', 'recommended-v25', {'cross_line_both_ways_on_tie': True},
+    ('recommended-v26', 'recommended-v25', {'cross_line_both_ways_on_tie': True},
      {'cross_line_both_ways_on_tie': False}),
+    ('recommended', 'recommended-v26', {'ratio_ridge': True}, {'ratio_ridge': False}),
 ]
 
 
