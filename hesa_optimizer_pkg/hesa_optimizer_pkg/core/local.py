@@ -144,7 +144,7 @@ class LocalPhases:
         self.crossed = False          # the last walk's cross lines moved the target
         steps = np.eye(self.space.dim, dtype=np.int64)
         self.axis_steps = np.concatenate([steps, -steps])     # +-1 along each axis
-        self.ridge_done = set()       # best designs whose ratio ridge was climbed
+        self.ridge_done = set()       # bores (other dimensions) whose ratio ridge ran
         self.ratio_only = None        # only n_g / D_m matters: unknown (None), True, False
         self._ratio_axis = None       # (D_m index, n_g index, rank) of the sorted ratios
 
@@ -890,14 +890,15 @@ class LocalPhases:
         assumption is checked once per run on one equal-ratio pair (dropped for the run when
         the pair answers differently, as in the gear-motor preset or a synthetic landscape).
         Then, nearest k_t first and warm-started from its neighbour's answer, each k_t's
-        ratio line (every distinct ratio, sorted) is climbed.  False when the run must stop.
+        ratio line (every distinct ratio, sorted) is climbed; once per bore.  False when the
+        run must stop.
         """
         eng = self.engine
-        best = eng.target
-        if (best.idx is None or best.viol > 0 or self.ratio_only is False
+        target = eng.target
+        if (target.idx is None or target.viol > 0 or self.ratio_only is False
                 or self._ratio_dims() is None):
             return True
-        center = np.array(best.idx, dtype=np.int64)
+        center = np.array(target.idx, dtype=np.int64)
         i_d, i_n = self._ratio_dims()
         names = self.space.names
         i_k = names.index('torque_constant_nm_per_a') if (
