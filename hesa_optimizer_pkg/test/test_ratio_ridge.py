@@ -90,15 +90,16 @@ def test_equal_ratios_that_answer_differently_drop_the_ridge_for_the_run():
 def test_a_pair_without_model_results_decides_nothing():
     """Both designs of the nearest equal-ratio pair invalid: the next pair decides."""
     space = study_space()
-    engine = None
+    local = _engine(orc.CountingOracle(_ridge_table(space)[0])).local
     for n in range(space.shape[2]):      # a center whose nearest pair lies above a threshold
         center = np.array((0, 3, n, 4))
-        pairs = list(_engine(orc.CountingOracle(_ridge_table(space)[0])).local
-                     ._ratio_pairs(center))[:3]
+        pairs = list(local._ratio_pairs(center))[:3]
         ratio = [space.candidates[2][a[2]] / space.candidates[1][a[1]] for a, _ in pairs]
         if len(pairs) == 3 and ratio[0] > max(ratio[1:]):
             threshold = 0.5 * (ratio[0] + max(ratio[1:]))
             break
+    else:
+        pytest.fail('no center whose nearest equal-ratio pair has the highest ratio')
     table, _ = _ridge_table(space, invalid_above=threshold)
     engine = _engine(orc.CountingOracle(table), ratio_ridge=True)
     valid = [bool(table.valid[space.flat(np.array(p))].any()) for p in pairs]
@@ -120,8 +121,7 @@ def test_a_synthetic_landscape_is_not_a_ratio_landscape():
     assert engine.n_unique() == 2
 
 
-@pytest.mark.parametrize('name', ['study_space'])
-def test_the_ratio_line_holds_every_distinct_ratio_once(name):
+def test_the_ratio_line_holds_every_distinct_ratio_once():
     space = study_space()
     engine = _engine(orc.CountingOracle(_ridge_table(space)[0]), ratio_ridge=True)
     axis_d, axis_n, rank = engine.local._ratio_line()

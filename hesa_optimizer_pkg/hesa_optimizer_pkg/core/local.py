@@ -895,11 +895,11 @@ class LocalPhases:
         """
         eng = self.engine
         target = eng.target
-        if (target.idx is None or target.viol > 0 or self.ratio_only is False
-                or self._ratio_dims() is None):
+        dims = self._ratio_dims()
+        if target.idx is None or target.viol > 0 or self.ratio_only is False or dims is None:
             return True
         center = np.array(target.idx, dtype=np.int64)
-        i_d, i_n = self._ratio_dims()
+        i_d, i_n = dims
         names = self.space.names
         i_k = names.index('torque_constant_nm_per_a') if (
             'torque_constant_nm_per_a' in names) else None
