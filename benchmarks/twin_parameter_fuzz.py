@@ -7,9 +7,11 @@ each multiple (a zero field takes 1e-6 for 0.1 and 1.0 for 10), the twin evaluat
 sample of learning-space designs on the six study cycles and prints: valid design-cycles,
 the largest eta_r, the largest relative energy-balance residual of a valid result, the
 counts of the numerical invalid codes, and ``<<<`` where a valid result has eta_r outside
-[0, 1] or a residual above 1e-3 (a made-up result), or a numerical code appears.  Values the
-loader refuses are printed with its reason.  The 2026-12-25 run found the Coulomb stall
-(docs/twin-model.md, stiffness guard)::
+[0, 1] or a residual above 1e-3 (a made-up result), or a numerical code appears (since the
+energy-balance guard a made-up result shows as ENERGY_IMBALANCE).  Values the loader refuses
+are printed with its reason.  The 2026-12-25 run found the Coulomb stall (docs/twin-model.md,
+stiffness guard); after the guard, 0.1x / 3x / 10x of both presets flag no ENERGY_IMBALANCE
+and the largest valid residual is 1.0e-5 (gear-motor, hpa_volume_m3 0.1x)::
 
     python benchmarks/twin_parameter_fuzz.py [--preset gear-motor] [--multiples 0.1,3,10]
         [--only NAME,...] [--designs 400]
@@ -31,9 +33,10 @@ import numpy as np
 SKIP = {'preset', 'rod_table_bores_m', 'rod_table_diameters_m', 'bore_m',
         'steady_state_tolerance', 'max_steady_state_periods', 'min_steps_per_period',
         'max_step_s', 'max_step_stiffness', 'max_grid_refinements', 'stiffness_check_threshold',
-        'grid_convergence_tolerance', 'reference_torque_constant_nm_per_a',
+        'grid_convergence_tolerance', 'energy_balance_tolerance',
+        'reference_torque_constant_nm_per_a',
         'reference_internal_resistance_ohm'}
-NUMERICAL = ('NON_FINITE', 'NOT_CONVERGED', 'TOO_STIFF', 'INVALID_DESIGN')
+NUMERICAL = ('NON_FINITE', 'NOT_CONVERGED', 'TOO_STIFF', 'ENERGY_IMBALANCE', 'INVALID_DESIGN')
 
 
 def check(params, designs, cycles):

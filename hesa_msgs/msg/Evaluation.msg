@@ -10,6 +10,7 @@ uint8 OVERPRESSURE=4            # circuit pressure above the rated pressure
 uint8 NOT_CONVERGED=5           # no periodic steady state within the allowed periods
 uint8 NON_FINITE=6              # the integration produced a non-finite value
 uint8 TOO_STIFF=7               # too stiff for the finest allowed grid
+uint8 ENERGY_IMBALANCE=8        # the period's energy balance does not close (not a solution)
 
 bool valid                      # false: the design leaves the model's validity, see reason
 uint8 validity_code             # one of the constants above (hesa_twin_pkg.core.validity.Validity)

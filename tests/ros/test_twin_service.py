@@ -7,12 +7,13 @@ import threading
 import time
 
 from hesa_bringup.graph import node_command
-from hesa_msgs.msg import Design, DutyCycle
+from hesa_msgs.msg import Design, DutyCycle, Evaluation
 from hesa_msgs.srv import EvaluateDesign, RunExcitation
 from hesa_twin_pkg.core.batch import evaluate
 from hesa_twin_pkg.core.catalogue import STUDY_DUTY_CYCLES
 from hesa_twin_pkg.core.design import design_matrix, design_row
 from hesa_twin_pkg.core.parameters import load_parameters
+from hesa_twin_pkg.core.validity import Validity
 import pytest
 from ros_helpers import call, LATE_CALLBACK_MARKERS, ROSOUT_ON_DEAD_CONTEXT, run_cli, \
     start_process, stop_process, wait_for_service
@@ -60,6 +61,14 @@ def test_evaluate_matches_a_direct_core_call(twin, ros_node):
     direct = evaluate(params, row, [CoreCycle(0.01, 1.0)])
     assert answer.evaluation.eta_r == pytest.approx(float(direct.eta_r[0, 0]), rel=1e-12)
     assert answer.evaluation.feasible == bool(direct.feasible[0, 0])
+
+
+def test_the_evaluation_message_names_every_validity_code_of_the_core():
+    """A client reads validity_code against Evaluation's constants: they must be the core's."""
+    in_msg = {name: getattr(Evaluation, name) for name in dir(Evaluation)
+              if name.isupper() and isinstance(getattr(Evaluation, name), int)}
+    want = {('VALID' if code == Validity.OK else code.name): int(code) for code in Validity}
+    assert in_msg == want
 
 
 @pytest.mark.parametrize('design, cycle, fragment', [

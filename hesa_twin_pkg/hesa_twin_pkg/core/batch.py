@@ -44,7 +44,9 @@ Numerical method (why it is fast and exact enough)
   they vanish and the equations are the study's, operation for operation.
 * Invalid designs (emptied accumulator, over-pressure, no steady state,
   non-finite values, bad inputs) are flagged by a :class:`Validity` code; their
-  metrics are 0, never NaN.
+  metrics are 0, never NaN.  A result whose period energy balance does not close to
+  ``energy_balance_tolerance`` of E_mech is flagged ENERGY_IMBALANCE: the integration made
+  up an orbit (the stiffness guard is the first line against it, this the last).
 """
 
 from dataclasses import dataclass, fields
@@ -145,10 +147,20 @@ class BatchResult:
 
     def energy_residual(self):
         """(E_mech + E_lpa_rod) - (E_ele + losses + storage changes), relative to E_mech."""
-        rhs = sum(getattr(self, n) for n in BALANCE_TERMS if n != 'e_lpa_rod_work_j')
-        lhs = self.e_mech_j + self.e_lpa_rod_work_j
-        scale = np.where(np.abs(self.e_mech_j) > 0.0, np.abs(self.e_mech_j), 1.0)
-        return (lhs - rhs) / scale
+        return balance_residual(lambda name: getattr(self, name))
+
+
+def balance_residual(term):
+    """
+    Return the period energy balance's residual relative to |E_mech| (absolute where it is 0).
+
+    ``term(name)`` gives the array of a BatchResult field: E_mech and the LPA rod's work go
+    in, E_ele, the named losses and the storage changes (BALANCE_TERMS) come out.
+    """
+    rhs = sum(term(n) for n in BALANCE_TERMS if n != 'e_lpa_rod_work_j')
+    e_mech = term('e_mech_j')
+    scale = np.where(np.abs(e_mech) > 0.0, np.abs(e_mech), 1.0)
+    return (e_mech + term('e_lpa_rod_work_j') - rhs) / scale
 
 
 class CycleTables:
@@ -433,16 +445,18 @@ def _assemble(params, designs, cyc, raw, reason, e_pipe):
     for name, arr in fields_.items():
         arr = np.array(arr, dtype=float)
         if name == 'periods':
-            arr = arr.astype(np.int32)
-            res[name] = arr
+            res[name] = arr.astype(np.int32)
             continue
-        arr[~valid] = 0.0
         bad = ~np.isfinite(arr)
-        if bad.any():  # never expected; guard the "no NaN" promise
-            reason[bad & valid] = Validity.NON_FINITE
-            valid = reason == Validity.OK
-            arr[~np.isfinite(arr)] = 0.0
+        reason[bad & valid] = Validity.NON_FINITE  # never expected; the "no NaN" promise
+        arr[bad] = 0.0
         res[name] = arr
+    valid = reason == Validity.OK
+    # a result that does not conserve energy is an orbit the integration made up, not a
+    # solution (a grid too coarse for the design): flag it rather than report it
+    imbalance = np.abs(balance_residual(res.__getitem__))
+    reason[valid & (imbalance > params.energy_balance_tolerance)] = Validity.ENERGY_IMBALANCE
+    valid = reason == Validity.OK
     for name, arr in res.items():
         if name != 'periods':
             arr[~valid] = 0.0

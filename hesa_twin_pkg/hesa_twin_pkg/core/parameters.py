@@ -96,6 +96,7 @@ class TwinParameters:
     friction_smoothing_speed_rad_per_s: float = 1.0
     stiffness_check_threshold: float = 0.3
     grid_convergence_tolerance: float = 1e-4
+    energy_balance_tolerance: float = 1e-4
     #: the preset these values start from (a label, not part of the fingerprint)
     preset: str = 'study'
 
@@ -175,7 +176,8 @@ UNITS = {
     'generator_bearing_friction_torque_nm': 'N m', 'generator_hysteresis_torque_nm': 'N m',
     'generator_eddy_current_coefficient_nm_s_per_rad': 'N m s/rad',
     'check_valve_cracking_pressure_pa': 'Pa', 'friction_smoothing_speed_rad_per_s': 'rad/s',
-    'stiffness_check_threshold': '1', 'grid_convergence_tolerance': '1', 'preset': '-',
+    'stiffness_check_threshold': '1', 'grid_convergence_tolerance': '1',
+    'energy_balance_tolerance': '1', 'preset': '-',
 }
 
 _POSITIVE = (
@@ -187,7 +189,7 @@ _POSITIVE = (
     'reference_internal_resistance_ohm', 'external_resistance_ohm', 'damping_bound_ns_per_m',
     'rated_pressure_pa', 'steady_state_tolerance', 'max_step_s', 'max_step_stiffness',
     'friction_smoothing_speed_rad_per_s', 'stiffness_check_threshold',
-    'grid_convergence_tolerance',
+    'grid_convergence_tolerance', 'energy_balance_tolerance',
 )
 _NON_NEGATIVE = ('pipe_roughness_m', 'local_loss_coefficient', 'local_loss_count',
                  'check_valves_in_series', 'max_grid_refinements', 'motor_slip_coefficient',

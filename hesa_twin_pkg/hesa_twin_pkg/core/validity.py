@@ -14,6 +14,7 @@ class Validity(IntEnum):
     NOT_CONVERGED = 5
     NON_FINITE = 6
     TOO_STIFF = 7
+    ENERGY_IMBALANCE = 8
 
     @property
     def sentence(self):
@@ -41,4 +42,8 @@ _SENTENCES = {
     Validity.NON_FINITE: 'the integration produced a non-finite value',
     Validity.TOO_STIFF: 'the design is too stiff for the finest allowed integration grid '
                         '(raise max_grid_refinements)',
+    Validity.ENERGY_IMBALANCE: "the period's energy balance does not close to "
+                               'energy_balance_tolerance of E_mech: the integration settled on '
+                               'an orbit that is not a solution (a grid too coarse for the '
+                               'design)',
 }

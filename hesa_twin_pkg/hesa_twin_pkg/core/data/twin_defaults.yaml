@@ -213,6 +213,11 @@ stiffness_check_threshold:
   unit: '1'
   source: decision
   reason: h * spectral radius above which a design's grid convergence is checked (below it the learning-space c_pk error against an 8x finer grid is at most 7e-5)
+energy_balance_tolerance:
+  value: 1.0e-4
+  unit: '1'
+  source: decision
+  reason: a valid result's period energy balance (E_mech + LPA rod work against E_ele, the named losses and the storage changes) must close to this fraction of E_mech, else it is flagged ENERGY_IMBALANCE; valid results close to at most 2.8e-6 on the full learning space x six cycles of both presets, a grid loosened below its stiffness needs off by up to 1e4 (docs/twin-model.md)
 
 # --- preset and component loss terms (issue 10) ---------------------------
 # The study's model has none of these losses: the values below switch them off
