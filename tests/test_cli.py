@@ -31,3 +31,29 @@ def test_sweep_through_the_cli_writes_a_table(tmp_path):
 def test_bad_arguments_exit_non_zero():
     assert run_cli('evaluate', '--bore-mm', 'wide').returncode == 2
     assert run_cli('no-such-command').returncode == 2
+
+
+def test_a_missing_or_refused_parameter_file_is_one_line_and_exit_3(tmp_path):
+    """Each command that loads twin parameters answers a bad file with its reason, no trace."""
+    missing = tmp_path / 'missing.yaml'
+    refused = tmp_path / 'refused.yaml'
+    refused.write_text('rated_pressure_pa: 100000.0\n')  # below the initial pressure
+    out = tmp_path / 'out'
+    cases = [
+        (('sweep', '--params', str(missing), '--stride', '997', '--no-progress',
+          '--output', str(out / 'sweep.parquet')), 'missing.yaml'),
+        (('sweep', '--params', str(refused), '--stride', '997', '--no-progress',
+          '--output', str(out / 'sweep.parquet')), 'rated_pressure_pa'),
+        (('reproduce', '--params', str(refused), '--output', str(out / 'r.json')),
+         'rated_pressure_pa'),
+        (('report', '--params', str(refused), '--output', str(out / 'report')),
+         'rated_pressure_pa'),
+        (('launch', '--params-file', str(missing)), 'missing.yaml'),
+    ]
+    for argv, reason in cases:
+        done = run_cli(*argv, timeout_s=120)
+        assert done.returncode == 3, (argv, done.stderr)
+        assert 'Traceback' not in done.stderr, argv
+        assert done.stderr.strip().splitlines()[-1].startswith('hesa %s: ' % argv[0]), argv
+        assert reason in done.stderr, argv
+    assert not out.exists()  # nothing written for a refused request

@@ -3,8 +3,9 @@
 
 Each command is a verb module under :mod:`hesa_bringup.verbs` (``add_arguments`` and
 ``main``); this module only builds the parser from them and maps failures to exit codes
-(:mod:`hesa_bringup.cli_common`). Catalogue units at this edge (mm, cc/rev, Hz); SI on the
-wire. ``--json`` prints responses as JSON for scripts.
+(:mod:`hesa_bringup.cli_common`): a file that cannot be read or a parameter the twin refuses
+is one line on stderr and exit 3, never a traceback. Catalogue units at this edge (mm,
+cc/rev, Hz); SI on the wire. ``--json`` prints responses as JSON for scripts.
 """
 
 import argparse
@@ -35,14 +36,28 @@ def build_parser(verbs=None):
     return parser
 
 
+def is_input_error(err):
+    """
+    Whether ``err`` is the user's input refused (exit 3, one line) rather than a bug.
+
+    A file that cannot be read or written (OSError), or a value the twin core refuses (its
+    TwinError: ParameterError, CycleError, DesignError).  The core is not imported for this:
+    a TwinError can only come from a loaded core.
+    """
+    if isinstance(err, OSError):
+        return True
+    errors = sys.modules.get('hesa_twin_pkg.core.errors')
+    return errors is not None and isinstance(err, errors.TwinError)
+
+
 def main(argv=None):
     """Entry point of ``hesa``."""
     argv = sys.argv[1:] if argv is None else list(argv)
     verbs = verb_modules()
-    if argv and argv[0] in verbs and getattr(verbs[argv[0]], 'PASS_THROUGH', False):
-        return verbs[argv[0]].main(argv[1:])
-    args = build_parser(verbs).parse_args(argv)
     try:
+        if argv and argv[0] in verbs and getattr(verbs[argv[0]], 'PASS_THROUGH', False):
+            return verbs[argv[0]].main(argv[1:])
+        args = build_parser(verbs).parse_args(argv)
         return args.func(args)
     except GoalRejected as err:
         print('hesa: %s: %s' % ('busy' if err.code == BUSY else 'refused', err),
@@ -53,6 +68,11 @@ def main(argv=None):
         return EXIT_NO_ANSWER
     except KeyboardInterrupt:
         return 130
+    except Exception as err:  # noqa: B902  (only the user's input errors, the rest re-raised)
+        if not is_input_error(err):
+            raise
+        print('hesa %s: %s' % (argv[0], err), file=sys.stderr)
+        return EXIT_REFUSED
 
 
 if __name__ == '__main__':
