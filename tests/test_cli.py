@@ -57,3 +57,27 @@ def test_a_missing_or_refused_parameter_file_is_one_line_and_exit_3(tmp_path):
         assert done.stderr.strip().splitlines()[-1].startswith('hesa %s: ' % argv[0]), argv
         assert reason in done.stderr, argv
     assert not out.exists()  # nothing written for a refused request
+
+
+def test_an_output_that_names_a_folder_is_refused_before_the_work(tmp_path):
+    """sweep, reproduce and calibrate check --output (and --pool) first, and leave nothing."""
+    import os
+    from pathlib import Path
+    folder = tmp_path / 'a_folder'
+    folder.mkdir()
+    bag = Path(__file__).resolve().parents[1] / 'bags' / 'prototype_10mm_1hz'
+    cases = [
+        ('sweep', '--output', str(folder), '--stride', '997', '--no-progress'),
+        ('reproduce', '--output', str(folder)),
+        ('reproduce', '--pool', str(folder), '--output', str(tmp_path / 'r.json')),
+        ('calibrate', str(bag), '--fit', 'polytropic_index', '--output', str(folder)),
+        ('sweep', '--output', str(tmp_path / 'file.txt' / 'x.parquet'), '--stride', '997'),
+    ]
+    (tmp_path / 'file.txt').write_text('not a folder\n')
+    for argv in cases:
+        done = run_cli(*argv, timeout_s=120)
+        assert done.returncode == 3, (argv, done.stderr)
+        assert 'Traceback' not in done.stderr, argv
+        assert 'folder' in done.stderr.splitlines()[-1], argv
+    assert sorted(os.listdir(tmp_path)) == ['a_folder', 'file.txt']
+    assert os.listdir(folder) == []

@@ -35,6 +35,7 @@ def main(args):
     from hesa_rig_pkg.core.bags import BagError
     from hesa_rig_pkg.core.calibration import calibrate, CalibrationError
     from hesa_twin_pkg.core.parameters import save_parameters
+    from hesa_twin_pkg.core.paths import check_output_file
     from hesa_rig_pkg.core.signals import SignalError
     from hesa_rig_pkg.core.validation import ValidationError
     from .validate import load_twin_parameters
@@ -44,6 +45,7 @@ def main(args):
     out = Path(args.output)
     if not out.parent.is_dir():
         return fail('calibrate', 'folder %s does not exist' % out.parent)
+    check_output_file(out)  # a folder or a read-only one: refused before the fit
     if args.fit_periods < 1:
         return fail('calibrate', '--fit-periods must be >= 1')
     try:

@@ -25,6 +25,7 @@ import json
 import os
 from pathlib import Path
 import sys
+import tempfile
 import time
 from typing import Dict, List
 
@@ -35,7 +36,7 @@ from . import lookup as L
 from .oracle import (ContinuousCountingOracle, ContinuousCycleOracle, CountingOracle,
                      CycleOracle, TwinEvaluator)
 from .pso import conventional_pso, hi_pso
-from .twin import data_dir, load_parameters, study_cycles
+from .twin import check_output_file, data_dir, load_parameters, study_cycles
 
 #: The study's Table IV (local optima and their efficiency in the learning cycle).
 STUDY_TABLE_IV = {
@@ -256,9 +257,10 @@ def main(argv=None) -> int:
     cycles = study_cycles()
     cyc = cycles[args.cycle]
     outdir = _default_dir()
-    pool_path = Path(args.pool) if args.pool else outdir / (
-        f'kfold_pool_{args.kfold_variant}_seed{args.seed}.json')
-    out_path = Path(args.output) if args.output else outdir / 'reproduce.json'
+    # both outputs are checked before the minutes of work, not after them
+    pool_path = check_output_file(args.pool if args.pool else outdir / (
+        f'kfold_pool_{args.kfold_variant}_seed{args.seed}.json'))
+    out_path = check_output_file(args.output if args.output else outdir / 'reproduce.json')
 
     table = None
     if not args.skip_exhaustive:
@@ -305,10 +307,15 @@ def main(argv=None) -> int:
         'c': res_c, 'why_different': WHY_DIFFERENT, 'wall_s': time.time() - t0,
     }
     out_path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = str(out_path) + '.tmp'
-    with open(tmp, 'w') as fh:
-        json.dump(result, fh, indent=1, default=float)
-    os.replace(tmp, out_path)
+    fd, tmp = tempfile.mkstemp(prefix='.' + out_path.name + '.', suffix='.tmp',
+                               dir=out_path.parent)
+    try:
+        with os.fdopen(fd, 'w') as fh:
+            json.dump(result, fh, indent=1, default=float)
+        os.replace(tmp, out_path)
+    except BaseException:
+        os.unlink(tmp)
+        raise
     print(f'results written to {out_path} ({time.time() - t0:.1f} s)')
     return 0
 

@@ -29,7 +29,7 @@ from .batch import evaluate
 from .catalogue import learning_space_grid, STUDY_DUTY_CYCLES
 from .design import DESIGN_FIELDS, grid_designs
 from .parameters import load_parameters, PRESET_RESOURCES
-from .paths import data_dir
+from .paths import check_output_file, data_dir
 from .revision import code_fingerprint, CODE_FINGERPRINT_KEY
 from .validity import Validity
 
@@ -234,6 +234,8 @@ def main(argv=None):
     ap.add_argument('--stride', type=int, default=1,
                     help='evaluate every STRIDE-th design only (quick looks, tests)')
     args = ap.parse_args(argv)
+    if args.output is not None:
+        check_output_file(args.output)  # before the sweep, not after it
     params = load_parameters(args.params, preset=args.preset)
     stride = max(1, args.stride)
     grid = learning_space_grid()[::stride]
