@@ -6,7 +6,9 @@ HESA_BROWSER_TESTS=0); skipped with the reason when no chromium is on PATH. The 
 with WebGL2 on SwiftShader (no GPU here).
 """
 
+import os
 import socket
+import tempfile
 
 from hesa_twin_pkg.core import load_parameters, simulate_periodic
 from hesa_twin_pkg.core.catalogue import STUDY_DUTY_CYCLES
@@ -31,7 +33,12 @@ def _free_port():
         return s.getsockname()[1]
 
 
+def _chromium_scratch():
+    return {n for n in os.listdir(tempfile.gettempdir()) if n.startswith('org.chromium.')}
+
+
 def test_served_viewer_renders_the_recording(tmp_path):
+    scratch_before = _chromium_scratch()
     params = load_parameters()
     series = simulate_periodic(params, design_row(params), STUDY_DUTY_CYCLES['C2'],
                                samples_per_period=400)
@@ -51,3 +58,5 @@ def test_served_viewer_renders_the_recording(tmp_path):
     # ... showing the recording: the twin's curves in the colour they were logged with
     blue = browser.color_pixels(png, TWIN_BLUE)
     assert blue > 300, blue
+    # Chromium's scratch went with its profile, none is left in the temporary folder
+    assert _chromium_scratch() <= scratch_before

@@ -145,8 +145,12 @@ def screenshot(url, path, size=(1280, 800), timeout_s=90.0, settle_s=3.0, chromi
             '--no-first-run', '--no-default-browser-check', '--disable-extensions',
             '--user-data-dir=%s' % profile, '--window-size=%d,%d' % size] + list(flags) + [
         'about:blank']
+    # TMPDIR in the profile: Chromium's singleton socket folder (org.chromium.Chromium.*),
+    # which a terminated Chromium leaves in /tmp, goes with the profile
+    env = dict(os.environ, TMPDIR=profile)
     proc = subprocess.Popen(args, preexec_fn=child_fds, stdin=subprocess.DEVNULL, stdout=log,
-                            stderr=subprocess.STDOUT, close_fds=False, start_new_session=True)
+                            stderr=subprocess.STDOUT, close_fds=False, start_new_session=True,
+                            env=env)
     os.close(to_child)
     os.close(from_child)
     try:
