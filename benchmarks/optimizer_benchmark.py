@@ -39,16 +39,15 @@ import argparse
 from concurrent.futures import ProcessPoolExecutor
 import json
 import math
-import os
 from pathlib import Path
 import sys
-import tempfile
 import time
 
 from hesa_optimizer_pkg.core import landscapes as LS
 from hesa_optimizer_pkg.core import oracle as orc
 from hesa_optimizer_pkg.core import peers
 from hesa_optimizer_pkg.core import pso as P
+from hesa_twin_pkg.core.paths import atomic_output
 import numpy as np
 
 DEFAULT_BUDGETS = (0.25, 0.5, 1.0, 2.0)
@@ -610,18 +609,9 @@ def main(argv=None):
 
 def write_results(path, data):
     """Write data as JSON to path whole or not at all (temp file + rename)."""
-    d = os.path.dirname(os.path.abspath(path))
-    os.makedirs(d, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix='.bench.', suffix='.tmp', dir=d)
-    try:
-        with os.fdopen(fd, 'w') as fh:
+    with atomic_output(path) as tmp:
+        with open(tmp, 'w') as fh:
             json.dump(data, fh, indent=1)
-        os.chmod(tmp, 0o644)            # mkstemp makes 0600; results are shared files
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 if __name__ == '__main__':

@@ -26,6 +26,12 @@ def test_sweep_through_the_cli_writes_a_table(tmp_path):
     assert set(table['cycle']) == {'C6'}
     assert table['eta_r'].notna().all()
     assert 'C6' in done.stdout
+    import os
+    import stat
+    mask = os.umask(0)
+    os.umask(mask)
+    assert stat.S_IMODE(os.stat(out).st_mode) == 0o666 & ~mask  # a table others can read
+    assert os.listdir(tmp_path) == ['sweep.parquet']
 
 
 def test_bad_arguments_exit_non_zero():

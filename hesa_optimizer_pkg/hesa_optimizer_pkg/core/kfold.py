@@ -30,7 +30,6 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
-import tempfile
 import time
 from typing import Callable, Dict, List, Mapping, Optional, Sequence
 
@@ -42,8 +41,8 @@ from .landscapes import read_sweep
 from .oracle import CountingOracle, CycleOracle, cycles_array
 from .pso import check_objective, config_differences, config_record, hi_pso, resolve_config
 from .results import KFoldChoice, KFoldGroup, KFoldResult, KFoldTest
-from .twin import robust_designs, study_cycles, sweep_code_fingerprint, sweep_path, \
-    twin_code_fingerprint
+from .twin import atomic_output, robust_designs, study_cycles, sweep_code_fingerprint, \
+    sweep_path, twin_code_fingerprint
 
 POOL_FORMAT = 'hesa-kfold-memory-pool'
 POOL_VERSION = 1
@@ -125,19 +124,11 @@ def _cycle_dict(cycles: Mapping[str, object]) -> Dict[str, Dict[str, float]]:
 
 
 def _atomic_write_json(path: Path, data: dict) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + '.', suffix='.tmp', dir=str(path.parent))
-    try:
-        with os.fdopen(fd, 'w') as fh:
+    with atomic_output(path) as tmp:
+        with open(tmp, 'w') as fh:
             json.dump(data, fh, indent=1, allow_nan=False)
             fh.flush()
             os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)            # mkstemp creates 0600; a pool is data users share
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def load_pool(path, keep_aside: bool = False) -> dict:

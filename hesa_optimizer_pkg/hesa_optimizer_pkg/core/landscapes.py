@@ -23,9 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 import hashlib
 import json
-import os
 from pathlib import Path
-import tempfile
 from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
@@ -33,8 +31,9 @@ import numpy as np
 from .compare import argbest, relative_violation
 from .oracle import TableOracle
 from .space import LearningSpace, study_space
-from .twin import CODE_FINGERPRINT_KEY, DutyCycle, load_parameters, run_sweep, \
-    STUDY_DUTY_CYCLES, sweep_code_fingerprint, sweep_path, twin_code_fingerprint, TwinParameters
+from .twin import atomic_output, CODE_FINGERPRINT_KEY, DutyCycle, load_parameters, \
+    run_sweep, STUDY_DUTY_CYCLES, sweep_code_fingerprint, sweep_path, twin_code_fingerprint, \
+    TwinParameters
 
 __all__ = ['FINGERPRINT_KEY', 'LANDSCAPES', 'Landscape', 'LandscapeTable', 'build',
            'cached_sweep', 'halves', 'read_sweep', 'synthetic_table', 'table_from_sweep']
@@ -137,17 +136,8 @@ def write_sweep(df, path: Path, fingerprint: str) -> None:
     meta[FINGERPRINT_KEY] = fingerprint.encode()
     meta[CODE_FINGERPRINT_KEY.encode()] = twin_code_fingerprint().encode()
     table = table.replace_schema_metadata(meta)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + '.', suffix='.tmp', dir=str(path.parent))
-    os.close(fd)
-    try:
+    with atomic_output(path) as tmp:
         pq.write_table(table, tmp)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def read_sweep(path):

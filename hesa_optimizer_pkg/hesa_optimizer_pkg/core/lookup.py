@@ -14,14 +14,13 @@ import hashlib
 import json
 import os
 from pathlib import Path
-import tempfile
 from typing import Dict, List, Mapping, Optional
 
 import numpy as np
 
 from .compare import argbest
 from .oracle import cycles_array, objective_from_metrics, TableOracle
-from .twin import study_cycles
+from .twin import atomic_output, study_cycles
 
 #: Metrics kept in the table.
 TABLE_METRICS = ('eta_r', 'eta_load', 'c_pk_ns_per_m', 'c_eq_ns_per_m', 'peak_force_n',
@@ -121,12 +120,8 @@ def exhaustive_table(evaluator, cycles: Mapping[str, object], cache_dir=None,
             bar.update(len(rows))
     if bar is not None:
         bar.close()
-    cache_dir.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(suffix='.npz', dir=str(cache_dir))
-    os.close(fd)
-    np.savez_compressed(tmp, **metrics)
-    os.chmod(tmp, 0o644)
-    os.replace(tmp, path)
+    with atomic_output(path, suffix='.npz') as tmp:  # savez appends .npz to other names
+        np.savez_compressed(tmp, **metrics)
     return LookupTable(space, names, arr, float(evaluator.damping_bound), metrics)
 
 

@@ -25,7 +25,6 @@ import json
 import os
 from pathlib import Path
 import sys
-import tempfile
 import time
 from typing import Dict, List
 
@@ -36,7 +35,7 @@ from . import lookup as L
 from .oracle import (ContinuousCountingOracle, ContinuousCycleOracle, CountingOracle,
                      CycleOracle, TwinEvaluator)
 from .pso import conventional_pso, hi_pso
-from .twin import check_output_file, data_dir, load_parameters, study_cycles
+from .twin import atomic_output, check_output_file, data_dir, load_parameters, study_cycles
 
 #: The study's Table IV (local optima and their efficiency in the learning cycle).
 STUDY_TABLE_IV = {
@@ -306,16 +305,9 @@ def main(argv=None) -> int:
             'choice': kres.choice.to_pool(), 'study_global': STUDY_GLOBAL},
         'c': res_c, 'why_different': WHY_DIFFERENT, 'wall_s': time.time() - t0,
     }
-    out_path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix='.' + out_path.name + '.', suffix='.tmp',
-                               dir=out_path.parent)
-    try:
-        with os.fdopen(fd, 'w') as fh:
+    with atomic_output(out_path) as tmp:
+        with open(tmp, 'w') as fh:
             json.dump(result, fh, indent=1, default=float)
-        os.replace(tmp, out_path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
     print(f'results written to {out_path} ({time.time() - t0:.1f} s)')
     return 0
 

@@ -17,7 +17,7 @@ from hesa_twin_pkg.core import batch, design, model
 from hesa_twin_pkg.core import catalogue
 from hesa_twin_pkg.core.catalogue import DutyCycle, STUDY_DUTY_CYCLES
 from hesa_twin_pkg.core.parameters import load_parameters, ParameterError, TwinParameters
-from hesa_twin_pkg.core.paths import check_output_file, data_dir
+from hesa_twin_pkg.core.paths import atomic_output, check_output_file, data_dir
 from hesa_twin_pkg.core.revision import code_fingerprint, CODE_FINGERPRINT_KEY
 from hesa_twin_pkg.core.sweep import read_fingerprint, robust_designs, run_sweep
 import numpy as np
@@ -27,7 +27,8 @@ from .space import LearningSpace
 
 __all__ = [
     'CODE_FINGERPRINT_KEY', 'DutyCycle', 'METRIC_FIELDS', 'OBJECTIVES', 'ParameterError',
-    'STUDY_DUTY_CYCLES', 'TwinEvaluator', 'TwinParameters', 'check_output_file',
+    'STUDY_DUTY_CYCLES', 'TwinEvaluator', 'TwinParameters', 'atomic_output',
+    'check_output_file',
     'cycles_array', 'data_dir',
     'load_parameters',
     'parameters_fingerprint', 'resolve_cycle', 'robust_designs', 'run_sweep', 'study_cycles',

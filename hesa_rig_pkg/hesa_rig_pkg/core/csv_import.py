@@ -286,8 +286,8 @@ def write_instron_csv(path, record, style='plain', preamble=()):
         raise ValueError('unknown style %r' % style)
     for row in rows:
         w.writerow([f_ % x for f_, x in zip(fmt, row)])
+    from hesa_twin_pkg.core.paths import atomic_output  # the twin core, only when writing
     path = Path(path)
-    tmp = path.with_name('.' + path.name + '.tmp')
-    tmp.write_text(buf.getvalue(), encoding='utf-8')
-    os.replace(tmp, path)
+    with atomic_output(path) as tmp:
+        tmp.write_text(buf.getvalue(), encoding='utf-8')
     return path

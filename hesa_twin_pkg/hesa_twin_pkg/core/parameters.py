@@ -15,11 +15,11 @@ from importlib import resources
 import math
 import os
 from pathlib import Path
-import tempfile
 
 import yaml
 
 from .errors import ParameterError
+from .paths import atomic_output
 from .rods import rod_diameter_m
 
 DEFAULTS_RESOURCE = 'data/twin_defaults.yaml'
@@ -473,19 +473,9 @@ def save_parameters(params, path, comment=''):
     body = yaml.safe_dump({'/hesa/twin': {'ros__parameters': changed}}, sort_keys=False,
                           default_flow_style=False)
     path = Path(path)
-    folder = path.parent if str(path.parent) else Path('.')
-    folder.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix='.' + path.name + '.', suffix='.tmp', dir=folder)
-    try:
-        with os.fdopen(fd, 'w', encoding='utf-8') as fh:
+    with atomic_output(path) as tmp:
+        with open(tmp, 'w', encoding='utf-8') as fh:
             fh.write('\n'.join(lines) + '\n' + body)
             fh.flush()
             os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
     return path

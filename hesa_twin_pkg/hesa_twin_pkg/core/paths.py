@@ -1,13 +1,27 @@
 """
-Where the project keeps user data (memory pools, sweeps, recordings), never the working folder.
+Where the project keeps user data, and how every file is written: whole or not at all.
+
+Memory pools, sweeps and recordings go to the data folder, never the working folder.
 
 ``$HESA_DATA_DIR`` if set, else ``$XDG_DATA_HOME/hesa-twin`` (``~/.local/share/hesa-twin``).
 Every command that writes results without an explicit ``--output`` writes below this folder.
 """
 
+import contextlib
 import errno
 import os
 from pathlib import Path
+import tempfile
+
+
+def _read_umask():
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+#: the process's umask, read once at import (reading it sets it, which is not thread-safe)
+_UMASK = _read_umask()
 
 
 def data_dir(*parts):
@@ -36,3 +50,28 @@ def check_output_file(path):
     if not os.access(folder, os.W_OK | os.X_OK):
         raise PermissionError(errno.EACCES, 'folder not writable', str(folder))
     return path
+
+
+@contextlib.contextmanager
+def atomic_output(path, suffix='.tmp'):
+    """
+    Yield a hidden temporary path beside ``path`` to write; it becomes ``path`` at the end.
+
+    The rename is atomic, so a reader sees the old file or the whole new one, never half; if
+    the block raises, the temporary file is removed and ``path`` is untouched.  Missing folders
+    are created.  The file gets a normally created file's permissions (0666 less the umask),
+    not mkstemp's 0600: sweeps, pools and parameter files are data that others read.
+    ``suffix``: for writers that choose a format by the name (``.npz``, ``.png``).
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix='.' + path.name + '.', suffix=suffix, dir=path.parent)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.chmod(tmp, 0o666 & ~_UMASK)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise

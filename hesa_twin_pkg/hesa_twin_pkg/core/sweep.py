@@ -16,10 +16,8 @@ and the objective; without ``--output`` the table goes to
 """
 
 import argparse
-import os
 from pathlib import Path
 import sys
-import tempfile
 import time
 
 import numpy as np
@@ -29,7 +27,7 @@ from .batch import evaluate
 from .catalogue import learning_space_grid, STUDY_DUTY_CYCLES
 from .design import DESIGN_FIELDS, grid_designs
 from .parameters import load_parameters, PRESET_RESOURCES
-from .paths import check_output_file, data_dir
+from .paths import atomic_output, check_output_file, data_dir
 from .revision import code_fingerprint, CODE_FINGERPRINT_KEY
 from .validity import Validity
 
@@ -75,16 +73,8 @@ def write_parquet(df, path, params, objective='eta_r'):
                  OBJECTIVE_KEY.encode(): objective.encode()})
     table = table.replace_schema_metadata(meta)
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix='.' + path.name + '.', suffix='.tmp', dir=path.parent)
-    os.close(fd)
-    try:
+    with atomic_output(path) as tmp:
         pq.write_table(table, tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
     return path
 
 

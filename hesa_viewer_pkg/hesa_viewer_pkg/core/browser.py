@@ -188,10 +188,9 @@ def screenshot(url, path, size=(1280, 800), timeout_s=90.0, settle_s=3.0, chromi
             last, png = png, capture()
             if changed_share(last, png) < 0.002:
                 break
-        path = Path(path)
-        tmp = path.with_name(path.stem + '.part.png')
-        tmp.write_bytes(png)
-        os.replace(tmp, path)
+        from hesa_twin_pkg.core.paths import atomic_output
+        with atomic_output(path, suffix='.png') as tmp:
+            tmp.write_bytes(png)
         return png
     finally:
         os.close(from_parent)

@@ -11,10 +11,10 @@ designs each), the optimizer comparison and the k-fold run use small evaluation 
 (``quick`` halves them), and they are labelled as such on the page.
 """
 
-import os
 from pathlib import Path
 import time
 
+from hesa_twin_pkg.core.paths import atomic_output
 import numpy as np
 
 from . import offline, views
@@ -37,10 +37,8 @@ def _plt():
 
 
 def _save(fig, out_dir, name):
-    path = Path(out_dir) / name
-    tmp = path.with_name(path.stem + '.part.png')
-    fig.savefig(tmp, dpi=110, bbox_inches='tight')
-    os.replace(tmp, path)
+    with atomic_output(Path(out_dir) / name, suffix='.png') as tmp:  # savefig goes by the name
+        fig.savefig(tmp, dpi=110, bbox_inches='tight')
     _plt().close(fig)
     return name
 
@@ -281,9 +279,8 @@ def build_report(out_dir, params=None, quick=False, bags_dir='bags', log=print):
     page = _page(params, f_space, space_rows, f_conv, finals, budget, seeds, f_loops, f_power,
                  loop_rows, f_kfold, kres, kbudget, f_bags, bag_rows, bag_reason, elapsed)
     path = out_dir / 'report.md'
-    tmp = out_dir / 'report.md.part'
-    tmp.write_text(page, encoding='utf-8')
-    os.replace(tmp, path)
+    with atomic_output(path) as tmp:
+        tmp.write_text(page, encoding='utf-8')
     return path
 
 
