@@ -28,9 +28,7 @@ from .space import LearningSpace
 __all__ = [
     'CODE_FINGERPRINT_KEY', 'DutyCycle', 'METRIC_FIELDS', 'OBJECTIVES', 'ParameterError',
     'STUDY_DUTY_CYCLES', 'TwinEvaluator', 'TwinParameters', 'atomic_output',
-    'check_output_file',
-    'cycles_array', 'data_dir',
-    'load_parameters',
+    'check_output_file', 'cycles_array', 'data_dir', 'load_parameters',
     'parameters_fingerprint', 'resolve_cycle', 'robust_designs', 'run_sweep', 'study_cycles',
     'study_candidates', 'study_space', 'sweep_code_fingerprint', 'sweep_path',
     'twin_code_fingerprint',

@@ -217,7 +217,7 @@ energy_balance_tolerance:
   value: 1.0e-4
   unit: '1'
   source: decision
-  reason: a valid result's period energy balance (E_mech + LPA rod work against E_ele, the named losses and the storage changes) must close to this fraction of E_mech, else it is flagged ENERGY_IMBALANCE; valid results close to at most 2.8e-6 on the full learning space x six cycles of both presets, a grid loosened below its stiffness needs off by up to 1e4 (docs/twin-model.md)
+  reason: a valid result's period energy balance (E_mech + LPA rod work against E_ele, the named losses and the storage changes) must close to this fraction of E_mech, else it is flagged ENERGY_IMBALANCE; valid results close to 2.8e-6 or better on the full learning space x six cycles of both presets; a grid loosened below the designs' stiffness made results off by up to 1e4 E_mech (docs/twin-model.md)
 
 # --- preset and component loss terms (issue 10) ---------------------------
 # The study's model has none of these losses: the values below switch them off
