@@ -65,7 +65,16 @@ def test_parameters_out_of_range_are_refused_at_run_time_with_a_reason(graph):
     assert refused.returncode == 3 and 'refused' in refused.stderr
     refused = run_cli('param', 'set', 'optimizer', 'max_concurrent_jobs', '99')
     assert refused.returncode == 3
-    accepted = run_cli('param', 'set', 'twin', 'external_resistance_ohm', '25.0')
+    # a double given as YAML's int or in plain scientific notation (a string to YAML 1.1)
+    accepted = run_cli('param', 'set', 'twin', 'energy_balance_tolerance', '2e-4')
+    assert accepted.returncode == 0, accepted.stderr
+    got = run_cli('param', 'get', 'twin', 'energy_balance_tolerance')
+    assert got.returncode == 0 and float(got.stdout) == 2e-4
+    refused = run_cli('param', 'set', 'twin', 'energy_balance_tolerance', '0')
+    assert refused.returncode == 3 and 'energy_balance_tolerance' in refused.stderr
+    refused = run_cli('param', 'set', 'twin', 'energy_balance_tolerance', 'tight')
+    assert refused.returncode == 3 and 'refused' in refused.stderr
+    accepted = run_cli('param', 'set', 'twin', 'external_resistance_ohm', '25')
     assert accepted.returncode == 0, accepted.stderr
     done = run_cli('evaluate', '--cycle', 'C3', '--json')
     params = load_parameters(external_resistance_ohm=25.0)

@@ -14,11 +14,24 @@ def add_arguments(parser):
     parser.add_argument('--wait', type=float, default=5.0, help='wait for the node [s]')
 
 
-def parameter_value(text):
-    """Convert a command-line value to a ParameterValue, typed as ROS reads YAML."""
+def parameter_value(text, declared_type=None):
+    """
+    Convert a command-line value to a ParameterValue, typed as ROS reads YAML.
+
+    For a parameter declared a double (``declared_type``, rcl_interfaces' ParameterType), a
+    number YAML reads otherwise is sent as a double: ``25`` (an int) and ``1e-3`` (a string
+    to YAML 1.1, which wants ``1.0e-3``), which the node would refuse for their type.
+    """
     import yaml
+    from rcl_interfaces.msg import ParameterType
     from rclpy.parameter import Parameter
     value = yaml.safe_load(text)
+    if declared_type == ParameterType.PARAMETER_DOUBLE and not isinstance(value, bool):
+        if isinstance(value, (int, str)):
+            try:
+                value = float(value)
+            except ValueError:
+                pass  # not a number: the node refuses it with its reason
     return Parameter('value', value=value).to_parameter_msg().value
 
 
@@ -47,8 +60,12 @@ def main(args):
             return EXIT_OK
         if args.value is None:
             return fail('param set', 'give a value')
+        described = ros.call(DescribeParameters, node + '/describe_parameters',
+                             DescribeParameters.Request(names=[args.name]),
+                             discovery_timeout_s=args.wait)
+        declared = described.descriptors[0].type if described.descriptors else None
         request = SetParameters.Request(parameters=[ParameterMsg(
-            name=args.name, value=parameter_value(args.value))])
+            name=args.name, value=parameter_value(args.value, declared))])
         response = ros.call(SetParameters, node + '/set_parameters', request,
                             discovery_timeout_s=args.wait)
     result = response.results[0]
