@@ -1,5 +1,9 @@
 """The hesa command line without a graph: help, pass-through commands."""
 
+import os
+from pathlib import Path
+import stat
+
 from ros_helpers import run_cli
 
 COMMANDS = ('evaluate', 'excite', 'stop-excitation', 'optimize', 'kfold', 'echo', 'param',
@@ -26,8 +30,6 @@ def test_sweep_through_the_cli_writes_a_table(tmp_path):
     assert set(table['cycle']) == {'C6'}
     assert table['eta_r'].notna().all()
     assert 'C6' in done.stdout
-    import os
-    import stat
     mask = os.umask(0)
     os.umask(mask)
     assert stat.S_IMODE(os.stat(out).st_mode) == 0o666 & ~mask  # a table others can read
@@ -67,8 +69,6 @@ def test_a_missing_or_refused_parameter_file_is_one_line_and_exit_3(tmp_path):
 
 def test_an_output_that_names_a_folder_is_refused_before_the_work(tmp_path):
     """sweep, reproduce and calibrate check --output (and --pool) first, and leave nothing."""
-    import os
-    from pathlib import Path
     folder = tmp_path / 'a_folder'
     folder.mkdir()
     bag = Path(__file__).resolve().parents[1] / 'bags' / 'prototype_10mm_1hz'
