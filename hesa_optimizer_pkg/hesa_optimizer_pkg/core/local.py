@@ -948,8 +948,7 @@ class LocalPhases:
         :func:`boundary_search`) and climbs from there.  Returns (ok, t or None).
         """
         def feas(t):
-            ok, _, viol = self._evaluate_one(design(t))
-            return ok, ok and viol <= 0
+            return self._feasible_at(design(t))
 
         ok, feasible = feas(t_start)
         if not ok:
