@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""
+r"""
 Fuzz of the twin's parameters: each physical constant at extreme multiples, one at a time.
 
 For every field of ``TwinParameters`` (the numerical settings and the rod table aside) at
@@ -14,7 +14,14 @@ stiffness guard); after the guard, 0.1x / 3x / 10x of both presets flag no ENERG
 and the largest valid residual is 1.0e-5 (gear-motor, hpa_volume_m3 0.1x)::
 
     python benchmarks/twin_parameter_fuzz.py [--preset gear-motor] [--multiples 0.1,3,10]
-        [--only NAME,...] [--designs 400]
+        [--only NAME,...] [--designs 400] [--base NAME=VALUE ...]
+
+``--base`` sets fields of the starting parameters (numerical settings too), e.g. the grid
+loosened below the designs' stiffness that the energy-balance guard was measured on::
+
+    python benchmarks/twin_parameter_fuzz.py --only gearbox_drag_torque_nm --multiples 10 \
+        --base min_steps_per_period=16 max_step_s=0.05 max_step_stiffness=1000 \
+        max_grid_refinements=0 [energy_balance_tolerance=1e9]
 """
 
 import argparse
@@ -49,9 +56,9 @@ def check(params, designs, cycles):
     resid = np.abs(res.energy_residual()[ok]) if ok.any() else np.zeros(1)
     eta = res.eta_r[ok] if ok.any() else np.zeros(1)
     flagged = bool(numerical or resid.max() > 1e-3 or eta.max() > 1.0 or eta.min() < 0.0)
-    line = 'valid %5d/%d  max eta_r %.4f  max residual %.1e  %s  (%.1f s)%s' % (
-        ok.sum(), ok.size, eta.max(), resid.max(), numerical or '', time.perf_counter() - t0,
-        '  <<<' if flagged else '')
+    line = 'valid %5d/%d  max eta_r %.4f (%d above 1)  max residual %.1e  %s  (%.1f s)%s' % (
+        ok.sum(), ok.size, eta.max(), (eta > 1.0).sum(), resid.max(), numerical or '',
+        time.perf_counter() - t0, '  <<<' if flagged else '')
     return line, flagged
 
 
@@ -62,11 +69,17 @@ def main(argv=None):
                     help='comma-separated factors applied to each field (default 0,0.1,10)')
     ap.add_argument('--only', default=None, help='comma-separated field names')
     ap.add_argument('--designs', type=int, default=400, help='sampled designs (seed 0)')
+    ap.add_argument('--base', nargs='*', default=[], metavar='NAME=VALUE',
+                    help='fields of the starting parameters (SI; numerical settings too)')
     args = ap.parse_args(argv)
+    overrides = {}
+    for item in args.base:
+        name, _, text = item.partition('=')
+        overrides[name] = float(text) if '.' in text or 'e' in text.lower() else int(text)
     grid = learning_space_grid()
     designs = grid[np.random.default_rng(0).choice(len(grid), args.designs, replace=False)]
     cycles = list(STUDY_DUTY_CYCLES.values())
-    base = P.load_parameters(preset=args.preset)
+    base = P.load_parameters(preset=args.preset, **overrides)
     only = set(args.only.split(',')) if args.only else None
     line, _ = check(base, designs, cycles)
     print('%-58s %s' % ('preset ' + args.preset, line), flush=True)
@@ -81,7 +94,7 @@ def main(argv=None):
                 new = int(round(new))
             label = '%s=%r' % (f.name, new)
             try:
-                params = P.load_parameters(preset=args.preset, **{f.name: new})
+                params = P.load_parameters(preset=args.preset, **{**overrides, f.name: new})
             except P.ParameterError as err:
                 print('%-58s refused: %s' % (label, err), flush=True)
                 continue
