@@ -34,7 +34,8 @@ def _free_port():
 
 
 def _chromium_scratch():
-    return {n for n in os.listdir(tempfile.gettempdir()) if n.startswith('org.chromium.')}
+    return {n for n in os.listdir(tempfile.gettempdir())
+            if n.startswith(('org.chromium.', 'hesa-chromium-'))}
 
 
 def test_served_viewer_renders_the_recording(tmp_path):
@@ -58,5 +59,6 @@ def test_served_viewer_renders_the_recording(tmp_path):
     # ... showing the recording: the twin's curves in the colour they were logged with
     blue = browser.color_pixels(png, TWIN_BLUE)
     assert blue > 300, blue
-    # Chromium's scratch went with its profile, none is left in the temporary folder
+    # Chromium's scratch went with its profile, and the profile with every Chromium process:
+    # neither is left in the temporary folder
     assert _chromium_scratch() <= scratch_before

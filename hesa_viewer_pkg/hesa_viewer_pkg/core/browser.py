@@ -24,6 +24,8 @@ import time
 
 import numpy as np
 
+from .processes import stop_process_group
+
 #: Flags for a headless software-rendered WebGL2 context (checked with Chromium 156).
 SOFTWARE_GL_FLAGS = ('--use-gl=angle', '--use-angle=swiftshader', '--enable-unsafe-swiftshader')
 
@@ -195,13 +197,9 @@ def screenshot(url, path, size=(1280, 800), timeout_s=90.0, settle_s=3.0, chromi
     finally:
         os.close(from_parent)
         os.close(to_parent)
-        if proc.poll() is None:
-            proc.terminate()
-            try:
-                proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
+        # its helpers (renderer, GPU, network service) are in its session and may outlive
+        # it for a moment, writing into the profile: the whole group ends before the removal
+        stop_process_group(proc, grace_s=10.0)
         log.close()
         shutil.rmtree(profile, ignore_errors=True)
 

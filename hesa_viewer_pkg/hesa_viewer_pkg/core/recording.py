@@ -22,6 +22,7 @@ import uuid
 
 import rerun as rr
 
+from .processes import stop_process_group
 from .views import APPLICATION_ID, blueprint, log_styles
 
 DEFAULT_GRPC_PORT = 9876
@@ -138,24 +139,9 @@ def stop_server(proc, grace_s=5.0):
     ``rerun`` beside the Python is the SDK's entry-point script, which runs the real
     ``rerun_cli/rerun`` binary as its own child: terminating the script alone left that binary
     serving, orphaned. The child runs in its own session, so its whole process group is
-    signalled.
+    ended (:func:`processes.stop_process_group`).
     """
-    import signal
-
-    def signal_group(sig):
-        try:
-            os.killpg(proc.pid, sig)
-        except (ProcessLookupError, PermissionError):
-            pass
-
-    signal_group(signal.SIGTERM)
-    try:
-        proc.wait(timeout=grace_s)
-    except subprocess.TimeoutExpired:
-        signal_group(signal.SIGKILL)
-        proc.wait()
-    time.sleep(0.2)
-    signal_group(signal.SIGKILL)   # anything of the group still there after the script
+    stop_process_group(proc, grace_s=grace_s)
 
 
 def open_recording(save=None, serve=False, spawn=False, grpc_port=None, web_port=None,
