@@ -87,3 +87,29 @@ def test_an_output_that_names_a_folder_is_refused_before_the_work(tmp_path):
         assert 'folder' in done.stderr.splitlines()[-1], argv
     assert sorted(os.listdir(tmp_path)) == ['a_folder', 'file.txt']
     assert os.listdir(folder) == []
+
+
+def test_view_saves_only_what_it_logged(tmp_path):
+    """`hesa view --save`: refused inputs leave no recording (an earlier file untouched)."""
+    from hesa_viewer_pkg.core import readback
+    bag = Path(__file__).resolve().parents[1] / 'bags' / 'prototype_10mm_1hz'
+    earlier = tmp_path / 'earlier.rrd'
+    earlier.write_bytes(b'an earlier recording')
+    missing = tmp_path / 'no_such_bag'
+    for argv in (('view', '--save', str(tmp_path / 'new.rrd'), str(missing)),
+                 ('view', '--save', str(earlier), str(missing)),
+                 ('view', '--save', str(tmp_path / 'new.rrd'),
+                  '--params', str(tmp_path / 'missing.yaml'), str(bag))):
+        done = run_cli(*argv, timeout_s=120)
+        assert done.returncode == 3, (argv, done.stderr)
+        assert 'Traceback' not in done.stderr and 'saved' not in done.stdout, argv
+    assert sorted(os.listdir(tmp_path)) == ['earlier.rrd']
+    assert earlier.read_bytes() == b'an earlier recording'
+    # one bag refused among good ones: the good one is saved, the exit code says one failed
+    done = run_cli('view', '--save', str(tmp_path / 'one.rrd'), str(bag), str(missing),
+                   timeout_s=120)
+    assert done.returncode == 3, done.stderr
+    assert 'no_such_bag' in done.stderr and 'saved' in done.stdout
+    assert sorted(os.listdir(tmp_path)) == ['earlier.rrd', 'one.rrd']
+    ent = readback.read_entities(tmp_path / 'one.rrd')
+    assert len(readback.loop_entities(ent, 'rig')) > 0

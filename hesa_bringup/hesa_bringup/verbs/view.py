@@ -46,7 +46,14 @@ def _wait(args, rec):
 
 
 def main(args):
+    from hesa_twin_pkg.core import load_parameters, ParameterError
     from hesa_viewer_pkg.core.recording import open_recording, ViewerError
+    params = None
+    if args.bags:   # before a recording is opened: a refused file leaves nothing behind
+        try:
+            params = load_parameters(args.params)
+        except (ParameterError, OSError) as err:
+            return fail('view', str(err))
     serve, spawn = _modes(args)
     try:
         rec = open_recording(save=args.save, serve=serve, spawn=spawn, grpc_port=args.grpc_port,
@@ -58,32 +65,33 @@ def main(args):
     if rec.web_url:
         print('web viewer: %s' % rec.web_url, flush=True)
         print('gRPC: %s  (native viewer: rerun %s)' % (rec.grpc_url, rec.grpc_url), flush=True)
+    logged = True
     try:
         if args.bags:
-            return _offline(args, rec)
+            code, logged = _offline(args, rec, params)
+            return code
         return _live(args, rec)
     finally:
-        rec.close()
+        rec.close(discard=not logged)
         if rec.save_path:
             print('saved %s' % rec.save_path, flush=True)
+        elif args.save and not logged:
+            print('nothing logged: %s not written' % args.save, file=sys.stderr, flush=True)
 
 
-def _offline(args, rec):
+def _offline(args, rec, params):
+    """Log each bag and its twin prediction; (exit code, whether any bag was logged)."""
     from hesa_rig_pkg.core.bags import BagError
     from hesa_rig_pkg.core.signals import SignalError
-    from hesa_twin_pkg.core import load_parameters, ParameterError
     from hesa_viewer_pkg.core.offline import bag_to_recording
-    try:
-        params = load_parameters(args.params)
-    except (ParameterError, OSError) as err:
-        return fail('view', str(err))
-    code = EXIT_OK
+    code, logged = EXIT_OK, False
     for bag in args.bags:
         try:
             s = bag_to_recording(rec.stream, bag, params, keep=args.keep)
         except (BagError, SignalError, ValueError) as err:
             code = fail('view', str(err), EXIT_REFUSED)
             continue
+        logged = True
         print('%s run %d (%s): %d samples, %d periods logged (loop points %s), twin %s, '
               '%.1f s' % (bag, s['run_id'], s['test_name'], s['samples'], s['periods'],
                           _span(s['points']), 'from a %s state over %d periods'
@@ -97,8 +105,9 @@ def _offline(args, rec):
                   'N s/m, eta measured %.4f / twin %.4f (as hesa validate)'
                   % (s['compared'], 100 * r['force_nrmse'], r['c_pk_measured'],
                      r['c_pk_twin'], r['eta_measured'], r['eta_twin']), flush=True)
-    _wait(args, rec)
-    return code
+    if logged:
+        _wait(args, rec)
+    return code, logged
 
 
 def _span(points):

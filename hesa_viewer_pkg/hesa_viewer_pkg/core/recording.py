@@ -80,8 +80,13 @@ class Recording:
     notes: List[str] = field(default_factory=list)
     closed: bool = False
 
-    def close(self, keep_server=False):
-        """Flush and disconnect; rename the saved file into place; stop the server child."""
+    def close(self, keep_server=False, discard=False):
+        """
+        Flush and disconnect; rename the saved file into place; stop the server child.
+
+        ``discard``: nothing worth keeping was logged (every input was refused), so the
+        partial file is removed and whatever was at ``save_path`` stays as it was.
+        """
         if self.closed:
             return
         self.closed = True
@@ -91,7 +96,11 @@ class Recording:
             self.stream.flush()
         self.stream.disconnect()
         if self.part_path is not None and self.part_path.exists():
-            os.replace(self.part_path, self.save_path)
+            if discard:
+                self.part_path.unlink()
+                self.save_path = None
+            else:
+                os.replace(self.part_path, self.save_path)
         if self.server is not None and not keep_server:
             stop_server(self.server)
             self.server = None
