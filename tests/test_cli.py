@@ -1,5 +1,6 @@
 """The hesa command line without a graph: help, pass-through commands."""
 
+import json
 import os
 from pathlib import Path
 import stat
@@ -113,3 +114,22 @@ def test_view_saves_only_what_it_logged(tmp_path):
     assert sorted(os.listdir(tmp_path)) == ['earlier.rrd', 'one.rrd']
     ent = readback.read_entities(tmp_path / 'one.rrd')
     assert len(readback.loop_entities(ent, 'rig')) > 0
+
+
+def test_reproduce_refuses_bad_numbers_and_another_runs_pool_before_the_work(tmp_path):
+    for argv in (('--trials', '0'), ('--particles', '-1'), ('--kfold-budget', 'x'),
+                 ('--cycle', 'C9')):
+        done = run_cli('reproduce', *argv, '--output', str(tmp_path / 'r.json'))
+        assert done.returncode == 2 and 'Traceback' not in done.stderr, (argv, done.stderr)
+        assert argv[0] in done.stderr.splitlines()[-1], argv
+    pool = tmp_path / 'pool.json'
+    pool.write_text(json.dumps({'format': 'hesa-kfold-memory-pool', 'version': 1,
+                                'run': {'seed': 99}, 'groups': [], 'complete': False,
+                                'summary': None}))
+    before = pool.read_bytes()
+    done = run_cli('reproduce', '--pool', str(pool), '--output', str(tmp_path / 'r.json'),
+                   '--skip-exhaustive', timeout_s=120)
+    assert done.returncode == 3, done.stderr
+    assert 'Traceback' not in done.stderr
+    assert 'holds a run with other settings' in done.stderr.splitlines()[-1]
+    assert pool.read_bytes() == before and os.listdir(tmp_path) == ['pool.json']

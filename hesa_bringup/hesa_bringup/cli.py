@@ -40,14 +40,18 @@ def is_input_error(err):
     """
     Whether ``err`` is the user's input refused (exit 3, one line) rather than a bug.
 
-    A file that cannot be read or written (OSError), or a value the twin core refuses (its
-    TwinError: ParameterError, CycleError, DesignError).  The core is not imported for this:
-    a TwinError can only come from a loaded core.
+    A file that cannot be read or written (OSError), a value the twin core refuses (its
+    TwinError: ParameterError, CycleError, DesignError), or a request the optimizer core
+    refuses (RequestError, PoolMismatch among them; PoolCorrupt, the file moved aside). The
+    cores are not imported for this: their errors can only come from a loaded core.
     """
     if isinstance(err, OSError):
         return True
-    errors = sys.modules.get('hesa_twin_pkg.core.errors')
-    return errors is not None and isinstance(err, errors.TwinError)
+    twin = sys.modules.get('hesa_twin_pkg.core.errors')
+    optimizer = sys.modules.get('hesa_optimizer_pkg.core.errors')
+    return ((twin is not None and isinstance(err, twin.TwinError))
+            or (optimizer is not None
+                and isinstance(err, (optimizer.RequestError, optimizer.PoolCorrupt))))
 
 
 def main(argv=None):

@@ -248,3 +248,20 @@ def test_a_failing_pool_write_keeps_the_last_pool_and_leaves_no_temporary_file(
     _, resumed = run(path)
     assert resumed.computed_groups == ['C2', 'C3', 'C4', 'C5', 'C6']
     assert strip(resumed.pool) == strip(full.pool)
+
+
+def test_run_settings_are_what_a_pool_stores_and_their_digest_tells_runs_apart(tmp_path):
+    """The digest names reproduce's default pool; a pool is checked before the work."""
+    from hesa_optimizer_pkg.core.errors import PoolMismatch
+    ev, res = run(tmp_path / 'p.json')
+    kwargs = {'cycles': SYNTH_CYCLES, 'seed': 7, 'optimizer_options': OPTIONS,
+              'loop_samples': 16}
+    settings = K.run_settings(ev, **kwargs)
+    assert settings == K.load_pool(tmp_path / 'p.json')['run']
+    assert K.settings_digest(settings) == K.settings_digest(json.loads(json.dumps(settings)))
+    other = K.run_settings(ev, **dict(kwargs, loop_samples=8))
+    assert K.settings_digest(other) != K.settings_digest(settings)
+    K.check_resumable(res.pool, settings, 'p.json')                # the same run: resumes
+    with pytest.raises(PoolMismatch, match=r'p\.json holds a run with other settings '
+                                           r'\(loop_samples\)'):
+        K.check_resumable(res.pool, other, 'p.json')

@@ -27,6 +27,7 @@ the run's objective (``eta_r`` or ``eta_load``); the eta_r columns are always th
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 from pathlib import Path
@@ -189,6 +190,30 @@ def _run_settings(evaluator, cycles, seed, variant, budget, optimizer_options, l
     return json.loads(json.dumps(settings, allow_nan=False, default=str))
 
 
+def run_settings(evaluator, *, cycles: Optional[Mapping[str, object]] = None, seed: int = 0,
+                 variant: str = 'study', budget: Optional[int] = None,
+                 optimizer_options: Optional[Mapping[str, object]] = None,
+                 loop_samples: int = 200, objective: str = 'eta_r') -> dict:
+    """Return the settings record a :func:`kfold_learning` run with these arguments stores."""
+    cycles = study_cycles() if cycles is None else dict(cycles)
+    return _run_settings(evaluator, cycles, seed, variant, budget, optimizer_options,
+                         loop_samples, check_objective(objective))
+
+
+def settings_digest(settings: Mapping[str, object]) -> str:
+    """Return a short digest of a run's settings: pool names that never mix two runs."""
+    text = json.dumps(settings, sort_keys=True, separators=(',', ':'))
+    return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+def check_resumable(pool: Mapping[str, object], settings: Mapping[str, object], path) -> None:
+    """Raise :class:`PoolMismatch`, naming the settings, when ``pool`` is another run's."""
+    changed = _changed_settings(pool.get('run'), settings)
+    if changed:
+        raise PoolMismatch(f'{path} holds a run with other settings ({", ".join(changed)}); '
+                           'use another run name or path, or resume=False')
+
+
 def _changed_settings(stored, settings) -> List[str]:
     """Name the settings in which a stored pool's run differs from this one (none: resume)."""
     stored = stored if isinstance(stored, dict) else {}
@@ -272,16 +297,14 @@ def kfold_learning(evaluator, pool_path=None, *, cycles: Optional[Mapping[str, o
     objective = check_objective(objective)
     cycles = study_cycles() if cycles is None else dict(cycles)
     names = list(cycles)
-    settings = _run_settings(evaluator, cycles, seed, variant, budget, optimizer_options,
-                             loop_samples, objective)
+    settings = run_settings(evaluator, cycles=cycles, seed=seed, variant=variant,
+                            budget=budget, optimizer_options=optimizer_options,
+                            loop_samples=loop_samples, objective=objective)
     path = None if pool_path is None else Path(pool_path)
     pool = None
     if path is not None and resume and path.exists():
         pool = load_pool(path, keep_aside=True)
-        changed = _changed_settings(pool.get('run'), settings)
-        if changed:
-            raise PoolMismatch(f'{path} holds a run with other settings ({", ".join(changed)}); '
-                               'use another run name or path, or resume=False')
+        check_resumable(pool, settings, path)
     if pool is None:
         pool = {'format': POOL_FORMAT, 'version': POOL_VERSION, 'run': settings,
                 'groups': [], 'complete': False, 'summary': None}

@@ -225,6 +225,20 @@ def print_c(res, table, out=sys.stdout):
       f"{pk['is_best_mean']}, is the best worst-case design: {pk['is_best_worst_case']}")
 
 
+def _at_least(low):
+    """Return an argparse type: an integer not below ``low`` (a usage error otherwise)."""
+    def parse(text):
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError('%r is not an integer' % text) from None
+        if value < low:
+            raise argparse.ArgumentTypeError('%d is below %d' % (value, low))
+        return value
+    parse.__name__ = 'integer >= %d' % low
+    return parse
+
+
 def _default_dir() -> Path:
     # never the caller's working folder: $HESA_RESULTS_DIR or data_dir('results')
     return Path(os.environ.get('HESA_RESULTS_DIR') or data_dir('results'))
@@ -232,17 +246,21 @@ def _default_dir() -> Path:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog='hesa reproduce', description=__doc__.split('\n\n')[1])
-    ap.add_argument('--trials', type=int, default=10)
+    ap.add_argument('--trials', type=_at_least(1), default=10)
     ap.add_argument('--cycle', default='C2', help='study cycle of experiment (a)')
-    ap.add_argument('--particles', type=int, default=20)
-    ap.add_argument('--iterations', type=int, default=40)
-    ap.add_argument('--seed', type=int, default=0)
+    ap.add_argument('--particles', type=_at_least(1), default=20)
+    ap.add_argument('--iterations', type=_at_least(1), default=40)
+    ap.add_argument('--seed', type=_at_least(0), default=0)
     ap.add_argument('--kfold-variant', default='study', choices=('study', 'standard',
                                                                  'improved'))
-    ap.add_argument('--kfold-budget', type=int, default=None,
+    ap.add_argument('--kfold-budget', type=_at_least(1), default=None,
                     help='unique evaluations per group (default: particles x iterations)')
-    ap.add_argument('--loop-samples', type=int, default=200)
-    ap.add_argument('--pool', default=None, help='memory-pool JSON (default in results dir)')
+    ap.add_argument('--loop-samples', type=_at_least(0), default=200,
+                    help='points per stored force-displacement loop (0: none)')
+    ap.add_argument('--pool', default=None,
+                    help='memory-pool JSON (default: kfold_pool_<variant>_seed<seed>_<digest of '
+                    'the run settings>.json in the results dir, so a changed twin or setting '
+                    'starts its own pool and an unfinished run of the same settings resumes)')
     ap.add_argument('--output', default=None, help='results JSON (default in results dir)')
     ap.add_argument('--cache-dir', default=None, help='exhaustive-table cache')
     ap.add_argument('--skip-exhaustive', action='store_true',
@@ -254,12 +272,27 @@ def main(argv=None) -> int:
     t0 = time.time()
     evaluator = TwinEvaluator(params=load_parameters(args.params, preset=args.preset))
     cycles = study_cycles()
+    if args.cycle not in cycles:
+        ap.error('--cycle %s: one of %s' % (args.cycle, ', '.join(cycles)))
     cyc = cycles[args.cycle]
     outdir = _default_dir()
-    # both outputs are checked before the minutes of work, not after them
+
+    options = {'n_particles': args.particles, 'n_iterations': args.iterations}
+    if args.kfold_variant == 'improved':
+        options = {}
+    budget = args.kfold_budget
+    if budget is None and args.kfold_variant == 'improved':
+        budget = args.particles * (args.iterations + 1)
+    kfold_args = {'cycles': cycles, 'seed': args.seed, 'variant': args.kfold_variant,
+                  'budget': budget, 'optimizer_options': options,
+                  'loop_samples': args.loop_samples}
+    settings = KF.run_settings(evaluator, **kfold_args)
+    # both outputs, and the pool's settings, are checked before the minutes of work
     pool_path = check_output_file(args.pool if args.pool else outdir / (
-        f'kfold_pool_{args.kfold_variant}_seed{args.seed}.json'))
+        f'kfold_pool_{args.kfold_variant}_seed{args.seed}_{KF.settings_digest(settings)}.json'))
     out_path = check_output_file(args.output if args.output else outdir / 'reproduce.json')
+    if pool_path.exists():
+        KF.check_resumable(KF.load_pool(pool_path, keep_aside=True), settings, pool_path)
 
     table = None
     if not args.skip_exhaustive:
@@ -269,20 +302,10 @@ def main(argv=None) -> int:
                          args.particles, args.iterations, args.seed)
     print_a(res_a)
 
-    options = {'n_particles': args.particles, 'n_iterations': args.iterations}
-    if args.kfold_variant == 'improved':
-        options = {}
-    budget = args.kfold_budget
-    if budget is None and args.kfold_variant == 'improved':
-        budget = args.particles * (args.iterations + 1)
-
     def progress(group, iteration, n_eval, best):
         return True
 
-    kres = KF.kfold_learning(evaluator, pool_path, cycles=cycles, seed=args.seed,
-                             variant=args.kfold_variant, budget=budget,
-                             optimizer_options=options, loop_samples=args.loop_samples,
-                             progress=progress)
+    kres = KF.kfold_learning(evaluator, pool_path, progress=progress, **kfold_args)
     print(f'\nmemory pool: {pool_path} (groups computed now: {kres.computed_groups or "none"})')
     print_b(kres, table)
     res_c = None
