@@ -133,3 +133,16 @@ def test_reproduce_refuses_bad_numbers_and_another_runs_pool_before_the_work(tmp
     assert 'Traceback' not in done.stderr
     assert 'holds a run with other settings' in done.stderr.splitlines()[-1]
     assert pool.read_bytes() == before and os.listdir(tmp_path) == ['pool.json']
+
+
+def test_view_and_replay_refuse_bad_numbers_before_anything_starts(tmp_path):
+    bag = str(Path(__file__).resolve().parents[1] / 'bags' / 'prototype_10mm_1hz')
+    for argv in (('--keep', '0'), ('--grpc-port', '70000'), ('--duration', 'nan'),
+                 ('--keep', 'x')):
+        done = run_cli('view', *argv, '--save', str(tmp_path / 'v.rrd'), bag)
+        assert done.returncode == 2 and argv[0] in done.stderr, (argv, done.stderr)
+    for rate in ('0', '-1', 'nan', '2000'):
+        done = run_cli('replay', bag, '--rate', rate)
+        assert done.returncode == 3, (rate, done.stderr)
+        assert 'must be in (0, 1000]' in done.stderr and 'replaying' not in done.stderr, rate
+    assert os.listdir(tmp_path) == []

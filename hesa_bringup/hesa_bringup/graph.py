@@ -9,8 +9,10 @@ node that does not stop within the grace period is killed.
 Supervision (``run_until_signal``): a node that dies is named with its exit code or signal
 and its last log lines, and is respawned after a back-off (1 s, doubling to 30 s; like
 launch's ``respawn=True`` with a growing ``respawn_delay``); a node that dies 5 times within
-60 s stops the graph with exit code 1. Every node gets a parent-death signal (SIGTERM via
-prctl), so a launcher killed with SIGKILL leaves no orphan nodes behind.
+60 s stops the graph with exit code 1; one that refused its parameters at start stops it at
+once with exit code 3 (a respawn would be refused the same way). Every node gets a
+parent-death signal (SIGTERM via prctl), so a launcher killed with SIGKILL leaves no orphan
+nodes behind.
 """
 
 import collections
@@ -166,13 +168,21 @@ class Graph:
         self.stop()
 
 
+def _exit_refused_at_start():
+    """Return the exit status of a node that refused its parameters at start."""
+    from hesa_twin_pkg.node_common import EXIT_REFUSED_AT_START
+    return EXIT_REFUSED_AT_START
+
+
 def run_until_signal(graph, respawn=True):
     """
     Run ``graph`` until SIGINT/SIGTERM; return an exit code (0: stopped cleanly).
 
     A node that dies is reported (who, how, its last log lines) and, with ``respawn``,
     started again after a back-off; without it, or after RESPAWN_LIMIT deaths in the window,
-    the graph is stopped and the exit code is 1.
+    the graph is stopped and the exit code is 1. A node that refused its parameters at start
+    (a value out of its declared range, say) is not respawned: the graph stops at once with
+    exit code 3 (cli_common.EXIT_REFUSED).
     """
     stop = threading.Event()
 
@@ -180,7 +190,7 @@ def run_until_signal(graph, respawn=True):
         stop.set()
 
     old = {s: signal.signal(s, _handler) for s in (signal.SIGINT, signal.SIGTERM)}
-    failed = False
+    failed = refused = False
     deaths = collections.defaultdict(list)
     pending = {}  # name -> time of its respawn
     specs = {name: (package, exe) for package, exe, name in graph.nodes}
@@ -197,6 +207,13 @@ def run_until_signal(graph, respawn=True):
                 deaths[name] = [t for t in deaths[name] if now - t < RESPAWN_LIMIT[1]] + [now]
                 print('hesa launch: node %s (pid %d) died: %s; its last log lines:\n    %s'
                       % (name, proc.pid, describe_exit(code), tail), file=sys.stderr)
+                if code == _exit_refused_at_start():
+                    print('hesa launch: %s refused its parameters at start (the reason is '
+                          'above); a respawn would be refused the same way, so the graph '
+                          'stops' % name, file=sys.stderr)
+                    refused = True
+                    stop.set()
+                    break
                 if not respawn or len(deaths[name]) >= RESPAWN_LIMIT[0]:
                     print('hesa launch: %s; stopping the graph' % (
                         'respawn is off' if not respawn else '%s died %d times within %.0f s'
@@ -216,6 +233,9 @@ def run_until_signal(graph, respawn=True):
     finally:
         for s, h in old.items():
             signal.signal(s, h)
+    if refused:
+        from .cli_common import EXIT_REFUSED   # as every verb answers a refused request
+        return EXIT_REFUSED
     if failed:
         return 1
     unclean = unclean_stops(graph, codes, skip=pending)

@@ -15,7 +15,7 @@ import time
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from .core.bags import BagError, open_bag
-from .core.replay_schedule import Schedule
+from .core.replay_schedule import check_rate, Schedule
 
 
 def qos_from_bag(profiles, fallback):
@@ -50,7 +50,7 @@ class Player:
         from rosgraph_msgs.msg import Clock
         self.node = node
         self.path = path
-        self.rate = float(rate)
+        self.rate = check_rate(rate)     # before the bag is opened or anything is printed
         self.loop = bool(loop)
         self.clock_period_s = 1.0 / clock_hz if clock_hz > 0 else 0.0
         with open_bag(path) as bag:

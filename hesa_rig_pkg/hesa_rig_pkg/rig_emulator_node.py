@@ -24,8 +24,8 @@ import time
 from builtin_interfaces.msg import Time
 from hesa_msgs.msg import RigCommand, RigRun, RigSample
 from hesa_msgs.srv import StartRigTest
+from hesa_twin_pkg.node_common import declare_parameters
 from hesa_twin_pkg.topics import LATCHED_QOS, SAMPLES_PUBLISHER_QOS
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
 from std_srvs.srv import Trigger
@@ -86,15 +86,7 @@ class RigEmulatorNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('rig', **kwargs)
-        for name, (default, text, bounds, read_only) in PARAMETERS.items():
-            descriptor = ParameterDescriptor(description=text, read_only=read_only)
-            if isinstance(bounds, tuple) and isinstance(default, float):
-                descriptor.floating_point_range = [FloatingPointRange(
-                    from_value=bounds[0], to_value=bounds[1])]
-            elif isinstance(bounds, tuple):
-                descriptor.integer_range = [IntegerRange(from_value=bounds[0],
-                                                         to_value=bounds[1], step=1)]
-            self.declare_parameter(name, default, descriptor)
+        declare_parameters(self, PARAMETERS)
         try:
             self._plant_factory = PlantFactory(
                 self.get_parameter('plant_parameters_file').value)

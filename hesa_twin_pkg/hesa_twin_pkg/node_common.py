@@ -1,13 +1,17 @@
 """Run a node until SIGINT or SIGTERM, then tear it down cleanly (shared by every HESA node)."""
 
+from pathlib import Path
 import signal
 import sys
 import threading
 import time
 
 import rclpy
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
+
+from .core.errors import TwinError
 
 #: After a stop signal, the node's long work (``node.busy()``) gets this long [s] to end while
 #: the node can still answer, publish and log; well inside the 10 s a supervisor waits.
@@ -22,12 +26,37 @@ STOP_QUIESCE_S = 2.0
 #: handlers between bytecodes, not inside the executor's wait).
 SPIN_SLICE_S = 0.1
 
+#: Exit status of a node whose parameters were refused at start (the reason on stderr).
+EXIT_REFUSED_AT_START = 2
+
 #: What rcl prints when a log line is published on a context already shut down.
 ROSOUT_ON_DEAD_CONTEXT = 'Failed to publish log message to rosout'
 #: What a node's log shows when a callback outlived its node or context (rcl's rosout error,
 #: an unretrieved task exception, a coroutine never awaited, a traceback): an ordered stop
 #: prints none of them (the tests and benchmarks/node_stop.py look for them).
 LATE_CALLBACK_MARKERS = (ROSOUT_ON_DEAD_CONTEXT, 'never retrieved', 'never awaited', 'Traceback')
+
+
+def declare_parameters(node, table):
+    """
+    Declare a node's parameters from ``{name: (default, description, range, read_only)}``.
+
+    ``range`` is None or ``(low, high)``, declared as the descriptor's floating-point range
+    for a float default and its integer range otherwise, so that rclpy refuses a value outside
+    it, with the range in the reason, at start (a launch file, ``--ros-args -p``) and at run
+    time (``hesa param set``). ``read_only``: read once at start, so a later set is refused
+    instead of silently having no effect.
+    """
+    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+    for name, (default, text, bounds, read_only) in table.items():
+        descriptor = ParameterDescriptor(description=text, read_only=read_only)
+        if bounds is not None and isinstance(default, float):
+            descriptor.floating_point_range = [FloatingPointRange(
+                from_value=float(bounds[0]), to_value=float(bounds[1]))]
+        elif bounds is not None:
+            descriptor.integer_range = [IntegerRange(from_value=int(bounds[0]),
+                                                     to_value=int(bounds[1]), step=1)]
+        node.declare_parameter(name, default, descriptor)
 
 
 def run_node(node_class, args=None, num_threads=4):
@@ -62,7 +91,15 @@ def run_node(node_class, args=None, num_threads=4):
     try:
         rclpy.init(args=sys.argv if args is None else args,
                    signal_handler_options=SignalHandlerOptions.NO)
-        node = node_class()  # a signal during a slow constructor stops right after it
+        try:
+            node = node_class()  # a signal during a slow constructor stops right after it
+        except (ParameterException, TwinError) as err:
+            # a value refused at start (out of its declared range, of the wrong type, or
+            # twin constants the core refuses): the reason in one line and exit 2, as a
+            # command-line tool refuses its arguments
+            print('%s: refused at start: %s' % (Path(sys.argv[0]).name or 'node', err),
+                  file=sys.stderr, flush=True)
+            return EXIT_REFUSED_AT_START
         executor = MultiThreadedExecutor(num_threads=num_threads)
         executor.add_node(node)
         try:

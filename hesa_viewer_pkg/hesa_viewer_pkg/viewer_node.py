@@ -22,10 +22,9 @@ import threading
 import time
 
 from hesa_rig_pkg.drain import BatchReader
-from hesa_twin_pkg.node_common import run_node
+from hesa_twin_pkg.node_common import declare_parameters, run_node
 from hesa_twin_pkg.topics import NAMESPACE, SAMPLES_PUBLISHER_QOS, SAMPLES_QOS, TOPICS
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.exceptions import InvalidHandle
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
@@ -34,17 +33,23 @@ from .core import views
 from .core.periods import PeriodSplitter
 from .core.recording import headless, open_recording
 
+#: Node parameters: name -> (default, description, range or None, read_only). Every one is
+#: read once at start (the recording, its sinks and the timer are made then), so each is
+#: read-only: a set at run time is refused rather than silently ignored.
 PARAMETERS = {
-    'save_path': ('', 'write the recording to this .rrd file (empty: do not save)'),
-    'serve': (False, 'serve the web viewer and the gRPC proxy on localhost'),
-    'spawn': (False, 'start the native Rerun viewer'),
-    'grpc_port': (9876, 'gRPC port of --serve (localhost)'),
-    'web_port': (9090, 'HTTP port of the web viewer of --serve (localhost)'),
-    'keep_periods': (views.DEFAULT_KEEP, 'force-displacement loops kept visible'),
-    'flush_period_s': (0.1, 'wall-clock period of the batch logging timer [s]'),
+    'save_path': ('', 'write the recording to this .rrd file (empty: do not save)', None, True),
+    'serve': (False, 'serve the web viewer and the gRPC proxy on localhost', None, True),
+    'spawn': (False, 'start the native Rerun viewer', None, True),
+    'grpc_port': (9876, 'gRPC port of --serve (localhost)', (1, 65535), True),
+    'web_port': (9090, 'HTTP port of the web viewer of --serve (localhost)', (1, 65535), True),
+    'keep_periods': (views.DEFAULT_KEEP, 'force-displacement loops kept visible', (1, 1000),
+                     True),
+    'flush_period_s': (0.1, 'wall-clock period of the batch logging timer [s]', (0.01, 10.0),
+                       True),
     'stream_timeout_s': (1.0, 'a sample stream silent this long is over (its last period '
-                              'is closed) [s]'),
-    'stats_path': ('', 'write message/row/period counters as JSON here on shutdown'),
+                              'is closed) [s]', (0.05, 600.0), True),
+    'stats_path': ('', 'write message/row/period counters as JSON here on shutdown', None,
+                   True),
 }
 
 #: Reader queue depth of the event topics (efficiency, run, progress).
@@ -83,8 +88,8 @@ class ViewerNode(Node):
 
     def __init__(self, recording=None, **kwargs):
         super().__init__('viewer', namespace=NAMESPACE, **kwargs)
-        for name, (default, text) in PARAMETERS.items():
-            self.declare_parameter(name, default, ParameterDescriptor(description=text))
+        # before the recording is opened: a refused value leaves no file behind
+        declare_parameters(self, PARAMETERS)
         get = lambda n: self.get_parameter(n).value  # noqa: E731
         self.keep = int(get('keep_periods'))
         self.stream_timeout_s = float(get('stream_timeout_s'))

@@ -123,3 +123,21 @@ def test_an_action_client_notices_a_vanished_server_within_5_s(tmp_path):
         assert when - killed < 5.0
     finally:
         stop_process(optimizer)
+
+
+def test_a_node_that_refuses_its_parameters_at_start_stops_the_graph_at_once(tmp_path):
+    """No respawns of a start that would be refused the same way: exit 3 with the reason."""
+    params = tmp_path / 'refused.yaml'
+    params.write_text('/hesa/twin:\n  ros__parameters:\n    publish_period_s: -1.0\n')
+    log = tmp_path / 'launch.log'
+    proc = start_process(['hesa', 'launch', '--params-file', str(params)], log)
+    try:
+        code = proc.wait(timeout=60)
+    finally:
+        stop_process(proc)
+    text = log.read_text()
+    assert code == 3, text[-3000:]
+    assert 'publish_period_s out of range' in text
+    assert 'twin refused its parameters at start' in text
+    assert 'respawning' not in text and len(_pids(log, 'twin')) == 1
+    assert 'Traceback' not in text

@@ -69,3 +69,30 @@ def test_bridge_logs_every_period_of_a_real_excitation(node_processes, ros_node,
     assert force.size == periods * n
     assert readback.scalars(ent, views.POWER_ETA + '/twin').size == periods
     assert {'sim_time', 'stamp', 'log_time'} <= set(ent[views.SERIES_FORCE + '/twin'])
+
+
+def test_a_value_out_of_range_is_refused_at_start_and_leaves_no_recording(node_processes,
+                                                                          tmp_path):
+    """Every node: the reason in one line, exit 2, no traceback; the viewer opens no file."""
+    rrd = tmp_path / 'refused.rrd'
+    cases = [
+        ('hesa_viewer_pkg', 'viewer_node', ['-p', 'save_path:=%s' % rrd,
+                                            '-p', 'flush_period_s:=-1.0'], 'flush_period_s'),
+        ('hesa_viewer_pkg', 'viewer_node', ['-p', 'save_path:=%s' % rrd,
+                                            '-p', 'grpc_port:=70000'], 'grpc_port'),
+        ('hesa_viewer_pkg', 'viewer_node', ['-p', 'save_path:=%s' % rrd,
+                                            '-p', 'keep_periods:=0'], 'keep_periods'),
+        ('hesa_twin_pkg', 'twin_node', ['-p', 'publish_period_s:=-1.0'], 'publish_period_s'),
+        # constants the twin core refuses together (the rating below the initial pressure)
+        ('hesa_twin_pkg', 'twin_node', ['-p', 'rated_pressure_pa:=100000.0'],
+         'rated_pressure_pa'),
+        ('hesa_rig_pkg', 'rig_emulator_node', ['-p', 'sample_rate_hz:=10.0'], 'sample_rate_hz'),
+    ]
+    for k, (package, executable, ros_args, name) in enumerate(cases):
+        log = tmp_path / ('node%d.log' % k)
+        proc = node_processes.start(package, executable, log_path=log, ros_args=ros_args)
+        assert proc.wait(timeout=60) == 2, log.read_text()
+        text = log.read_text()
+        assert 'refused at start' in text and name in text, text
+        assert 'Traceback' not in text, text
+    assert sorted(p.name for p in tmp_path.iterdir() if 'refused' in p.name) == []

@@ -3,7 +3,7 @@
 import sys
 import time
 
-from ..cli_common import EXIT_OK, EXIT_REFUSED, fail
+from ..cli_common import bounded, EXIT_OK, EXIT_REFUSED, fail
 
 HELP = 'see the graph (or a bag and its twin prediction) in Rerun: --serve, --spawn, --save'
 
@@ -18,12 +18,15 @@ def add_arguments(parser):
     parser.add_argument('--serve', action='store_true',
                         help='web viewer + gRPC server on localhost; prints the URL')
     parser.add_argument('--spawn', action='store_true', help='start the native viewer')
-    parser.add_argument('--grpc-port', type=int, default=9876, help='--serve gRPC port')
-    parser.add_argument('--web-port', type=int, default=9090, help='--serve HTTP port')
-    parser.add_argument('--keep', type=int, default=5, help='loops (periods) kept visible')
+    parser.add_argument('--grpc-port', type=bounded(int, 1, 65535), default=9876,
+                        help='--serve gRPC port')
+    parser.add_argument('--web-port', type=bounded(int, 1, 65535), default=9090,
+                        help='--serve HTTP port')
+    parser.add_argument('--keep', type=bounded(int, 1, 1000), default=5,
+                        help='loops (periods) kept visible (1-1000)')
     parser.add_argument('--params', default=None, help='twin parameter YAML (bags; default: '
                                                        'packaged)')
-    parser.add_argument('--duration', type=float, default=0.0,
+    parser.add_argument('--duration', type=bounded(float, 0.0), default=0.0,
                         help='live: stop after this many seconds (0: Ctrl-C)')
 
 

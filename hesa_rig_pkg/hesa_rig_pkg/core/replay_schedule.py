@@ -15,6 +15,18 @@ class ScheduleError(ValueError):
     """A replay cannot be scheduled as asked (rate, empty bag)."""
 
 
+#: Fastest replay rate (bag seconds per wall second).
+MAX_RATE = 1000.0
+
+
+def check_rate(rate):
+    """Return ``rate`` as a float, or raise ScheduleError: a replay rate is in (0, MAX_RATE]."""
+    rate = float(rate)
+    if not (math.isfinite(rate) and 0.0 < rate <= MAX_RATE):
+        raise ScheduleError('rate %r must be in (0, %g]' % (rate, MAX_RATE))
+    return rate
+
+
 @dataclass
 class Schedule:
     """Bag time [ns] <-> wall time [s] of a replay at ``rate`` started at ``wall_start_s``."""
@@ -26,8 +38,7 @@ class Schedule:
     loop_gap_ns: int = 1_000_000
 
     def __post_init__(self):
-        if not (math.isfinite(self.rate) and 0.0 < self.rate <= 1000.0):
-            raise ScheduleError('rate %r must be in (0, 1000]' % self.rate)
+        self.rate = check_rate(self.rate)
         if self.bag_end_ns < self.bag_start_ns:
             raise ScheduleError('the bag ends before it starts')
 
