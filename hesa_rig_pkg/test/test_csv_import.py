@@ -2,7 +2,7 @@
 
 from hesa_rig_pkg.core.csv_import import CsvError, import_csv, read_instron_csv, \
     write_instron_csv
-from hesa_rig_pkg.core.recording import load_runs, RigRecord, RunInfo
+from hesa_rig_pkg.core.recording import Command, load_runs, RigRecord, RunInfo
 import numpy as np
 import pytest
 
@@ -122,3 +122,27 @@ def test_non_numeric_and_short_rows(tmp_path):
 def test_no_header_and_too_few_rows(tmp_path):
     _broken(tmp_path, 'a,b,c\n1,2,3\n', 'no header row')
     _broken(tmp_path, HEADER + '0,1,2,3,4\n', 'too few')
+
+
+@pytest.mark.parametrize('kwargs, match', [
+    ({'design': {'bore_m': -0.005}}, 'bore_m is -0.005'),
+    ({'design': {'torque_constant_nm_per_a': float('inf')}}, 'torque_constant_nm_per_a is inf'),
+    ({'external_resistance_ohm': float('nan')}, 'external_resistance_ohm is nan'),
+    ({'run_id': -1}, 'run id -1'),
+    ({'run_id': 2**32}, 'run id 4294967296'),
+    ({'start_ns': -5}, 'at or after 1970'),
+    ({'command': Command.sine(-0.01, 1.0, 3)}, 'positive amplitude and frequency'),
+    ({'command': Command.sine(0.01, 0.0, 3)}, 'positive amplitude and frequency'),
+    ({'command': Command.sine(0.01, 1.0, -1)}, 'number of periods'),
+])
+def test_a_run_description_that_no_rig_run_can_hold_is_refused(tmp_path, kwargs, match):
+    """The RigRun's values are checked before the file is read; nothing is written."""
+    path = plain(tmp_path / 'ok.csv')
+    out = tmp_path / 'bag'
+    with pytest.raises(CsvError, match=match):
+        import_csv(path, out, **kwargs)
+    assert not out.exists()
+    # the same file with a sound description imports (0: unknown, the twin's default)
+    record, _ = import_csv(path, out, design={'bore_m': 0.0}, run_id=2**32 - 1,
+                           command=Command.sine(0.01, 1.0, 0))
+    assert load_runs(out)[0].info.run_id == 2**32 - 1

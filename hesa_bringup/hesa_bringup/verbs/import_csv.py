@@ -2,7 +2,7 @@
 
 import sys
 
-from ..cli_common import add_design_arguments, EXIT_OK, EXIT_REFUSED, fail
+from ..cli_common import add_design_arguments, bounded, EXIT_OK, EXIT_REFUSED, fail
 
 HELP = 'import an Instron CSV export into a rig bag (/hesa/rig/run + /hesa/rig/samples)'
 ROLES = ('time', 'position', 'load', 'voltage', 'current')
@@ -27,14 +27,19 @@ def add_arguments(parser):
                             help='flip the sign of the %s channel' % role)
     parser.add_argument('--test-name', default='', help='test name (default: the file name)')
     parser.add_argument('--rig-id', default='instron', help='rig id (default instron)')
-    parser.add_argument('--run-id', type=int, default=1, help='run id (default 1)')
-    parser.add_argument('--start-time', type=float, default=None, metavar='UNIX_S',
+    parser.add_argument('--run-id', type=bounded(int, 0, 2**32 - 1), default=1,
+                        help='run id (default 1)')
+    parser.add_argument('--start-time', type=bounded(float, 0.0), default=None,
+                        metavar='UNIX_S',
                         help='absolute time of the first row [s since 1970] (default: the '
                              "file's modification time minus the record's duration)")
     group = parser.add_argument_group('commanded sine, when known (recorded in the RigRun)')
-    group.add_argument('--amplitude-mm', type=float, default=0.0, help='amplitude Z [mm]')
-    group.add_argument('--frequency-hz', type=float, default=0.0, help='frequency f [Hz]')
-    group.add_argument('--periods', type=int, default=0, help='number of periods')
+    group.add_argument('--amplitude-mm', type=bounded(float, 0.0), default=0.0,
+                       help='amplitude Z [mm]')
+    group.add_argument('--frequency-hz', type=bounded(float, 0.0), default=0.0,
+                       help='frequency f [Hz]')
+    group.add_argument('--periods', type=bounded(int, 0, 2**32 - 1), default=0,
+                       help='number of periods (0: unknown)')
     parser.add_argument('--json', action='store_true', help='print the summary as JSON')
 
 

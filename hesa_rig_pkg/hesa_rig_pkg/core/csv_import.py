@@ -33,7 +33,7 @@ import re
 
 import numpy as np
 
-from .recording import Command, DESIGN_FIELDS, RigRecord, RunInfo, write_runs
+from .recording import Command, DESIGN_FIELDS, RigRecord, RunInfo, SINE, write_runs
 
 ROLES = ('time', 'position', 'load', 'voltage', 'current')
 #: Column names recognised for each role (lower case, without unit).
@@ -228,6 +228,7 @@ def record_from_csv(path, design=None, external_resistance_ohm=0.0, columns=None
     frequency 0); ``ranges``: sensor full scales {displacement_range_m, ...}.
     """
     path = Path(path)
+    _check_description(path, design, external_resistance_ohm, run_id, start_ns, command)
     arrays, meta = read_instron_csv(path, columns, invert)
     t = arrays['time'] - arrays['time'][0]
     if start_ns is None:
@@ -244,6 +245,40 @@ def record_from_csv(path, design=None, external_resistance_ohm=0.0, columns=None
     record = RigRecord(info, t, arrays['position'], arrays['load'], arrays['voltage'],
                        arrays['current'], {}, int(start_ns))
     return record, meta
+
+
+#: RigRun.run_id and RigCommand.periods are uint32.
+_UINT32_MAX = 2**32 - 1
+
+
+def _check_description(path, design, external_resistance_ohm, run_id, start_ns, command):
+    """
+    Raise CsvError unless the run's description fits a RigRun (before the file is read).
+
+    Design values and the load are 0 (unknown: the twin's default) or positive and finite; a
+    commanded sine, when given, has a positive amplitude and frequency; ids and counts fit
+    the message's unsigned fields; the start is not before 1970.
+    """
+    def problem(text):
+        return CsvError('%s: %s' % (path, text))
+
+    values = dict(design or {}, external_resistance_ohm=external_resistance_ohm or 0.0)
+    for name, value in values.items():
+        if not (np.isfinite(value) and value >= 0.0):
+            raise problem("%s is %r: it must be positive (or 0: unknown, the twin's default)"
+                          % (name, value))
+    if not 0 <= int(run_id) <= _UINT32_MAX:
+        raise problem('run id %d must be in [0, %d]' % (run_id, _UINT32_MAX))
+    if start_ns is not None and not 0 <= int(start_ns) < 2**63:
+        raise problem('the start time must be at or after 1970-01-01 (got %s ns)' % start_ns)
+    if command is not None and command.kind == SINE:
+        if not (np.isfinite(command.amplitude_m) and command.amplitude_m > 0.0
+                and np.isfinite(command.frequency_hz) and command.frequency_hz > 0.0):
+            raise problem('a commanded sine needs a positive amplitude and frequency (got %r m, '
+                          '%r Hz)' % (command.amplitude_m, command.frequency_hz))
+        if not 0 <= command.periods <= _UINT32_MAX:
+            raise problem('the number of periods must be in [0, %d] (0: unknown)'
+                          % _UINT32_MAX)
 
 
 def import_csv(path, output, **kwargs):
