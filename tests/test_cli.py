@@ -146,3 +146,22 @@ def test_view_and_replay_refuse_bad_numbers_before_anything_starts(tmp_path):
         assert done.returncode == 3, (rate, done.stderr)
         assert 'must be in (0, 1000]' in done.stderr and 'replaying' not in done.stderr, rate
     assert os.listdir(tmp_path) == []
+
+
+def test_sweep_rerun_and_report_outputs_are_checked_before_the_work(tmp_path):
+    a_file = tmp_path / 'a_file.txt'
+    a_file.write_text('not a folder\n')
+    table = tmp_path / 'sweep.parquet'
+    for rerun, reason in ((tmp_path / 'missing' / 'x.rrd', 'does not exist'),
+                          (tmp_path, 'it is a folder')):
+        # the full sweep (no --stride) would take minutes: the refusal comes first
+        done = run_cli('sweep', '--no-progress', '--output', str(table), '--rerun', str(rerun),
+                       timeout_s=60)
+        assert done.returncode == 3 and reason in done.stderr, done.stderr
+    # k-fold's recording is checked before its job is sent (no graph runs here: the check
+    # answers first)
+    done = run_cli('kfold', '--rerun', str(tmp_path / 'missing' / 'k.rrd'), timeout_s=60)
+    assert done.returncode == 3 and 'does not exist' in done.stderr, done.stderr
+    done = run_cli('report', '--output', str(a_file), timeout_s=60)
+    assert done.returncode == 3 and 'is a file' in done.stderr, done.stderr
+    assert sorted(os.listdir(tmp_path)) == ['a_file.txt']

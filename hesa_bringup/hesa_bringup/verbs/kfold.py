@@ -25,6 +25,13 @@ def goal_msg(args):
 
 
 def main(args):
+    if args.rerun:
+        from hesa_viewer_pkg.core.recording import check_save_path, ViewerError
+        from ..cli_common import fail
+        try:
+            check_save_path(args.rerun)   # before the job, not after its minutes
+        except ViewerError as err:
+            return fail('kfold', str(err))
     code, response = run_job(args, 'kfold', goal_msg(args))
     if args.rerun and response is not None and response.error_code == response.SUCCESS:
         from hesa_viewer_pkg.core.offline import log_kfold_message

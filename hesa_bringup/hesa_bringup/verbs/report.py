@@ -16,8 +16,13 @@ def add_arguments(parser):
 
 
 def main(args):
+    from pathlib import Path
     from hesa_twin_pkg.core import load_parameters
     from hesa_viewer_pkg.core.figures import build_report
+    from ..cli_common import fail
+    out = Path(args.output)
+    if out.exists() and not out.is_dir():   # before the minutes of work
+        return fail('report', '--output %s is a file; the report is a folder' % out)
     page = build_report(args.output, load_parameters(args.params), quick=args.quick,
                         bags_dir=args.bags, log=lambda m: print(m, file=sys.stderr, flush=True))
     print('report: %s' % page)

@@ -53,6 +53,12 @@ def main(argv):
             if '-h' in argv or '--help' in argv:
                 print(RERUN_HELP)
             raise done
+    from hesa_viewer_pkg.core.recording import check_save_path, ViewerError
+    try:
+        check_save_path(rerun_path)     # before the sweep, not after its minutes
+    except ViewerError as err:
+        print('hesa sweep: %s' % err, file=sys.stderr)
+        return 3
     tmp = None
     if not _has_output(argv):
         fd, tmp = tempfile.mkstemp(suffix='.parquet', prefix='hesa-sweep-')

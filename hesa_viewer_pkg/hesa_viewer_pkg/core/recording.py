@@ -153,6 +153,23 @@ def stop_server(proc, grace_s=5.0):
     stop_process_group(proc, grace_s=grace_s)
 
 
+def check_save_path(save):
+    """
+    Return ``save`` resolved if a recording can be saved there, else raise ViewerError.
+
+    Its folder must exist and be writable, and ``save`` must not be a folder. Commands that
+    work long before they record (``hesa sweep --rerun``) call this first.
+    """
+    path = Path(save).resolve()
+    if not path.parent.is_dir():
+        raise ViewerError('cannot save to %s: folder %s does not exist' % (save, path.parent))
+    if path.is_dir():
+        raise ViewerError('cannot save to %s: it is a folder' % save)
+    if not os.access(path.parent, os.W_OK | os.X_OK):
+        raise ViewerError('cannot save to %s: folder %s is not writable' % (save, path.parent))
+    return path
+
+
 def open_recording(save=None, serve=False, spawn=False, grpc_port=None, web_port=None,
                    recording_id=None, application_id=APPLICATION_ID):
     """
@@ -165,10 +182,7 @@ def open_recording(save=None, serve=False, spawn=False, grpc_port=None, web_port
     out = Recording(stream=rec)
     sinks = []
     if save is not None:
-        out.save_path = Path(save).resolve()
-        if not out.save_path.parent.is_dir():
-            raise ViewerError('cannot save to %s: folder %s does not exist'
-                              % (save, out.save_path.parent))
+        out.save_path = check_save_path(save)
         out.part_path = out.save_path.with_name(out.save_path.name + '.part')
         if out.part_path.exists():
             # an earlier writer of this path died (a respawned viewer reopens it): keep what
