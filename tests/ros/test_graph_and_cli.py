@@ -65,6 +65,13 @@ def test_parameters_out_of_range_are_refused_at_run_time_with_a_reason(graph):
     assert refused.returncode == 3 and 'refused' in refused.stderr
     refused = run_cli('param', 'set', 'optimizer', 'max_concurrent_jobs', '99')
     assert refused.returncode == 3
+    # an integer written as a whole float is sent as an integer; a fraction is refused
+    accepted = run_cli('param', 'set', 'optimizer', 'max_concurrent_jobs', '2.0')
+    assert accepted.returncode == 0, accepted.stderr
+    got = run_cli('param', 'get', 'optimizer', 'max_concurrent_jobs')
+    assert got.returncode == 0 and got.stdout.strip() == '2'
+    refused = run_cli('param', 'set', 'optimizer', 'max_concurrent_jobs', '2.5')
+    assert refused.returncode == 3 and 'refused' in refused.stderr
     # a double given as YAML's int or in plain scientific notation (a string to YAML 1.1)
     accepted = run_cli('param', 'set', 'twin', 'energy_balance_tolerance', '2e-4')
     assert accepted.returncode == 0, accepted.stderr

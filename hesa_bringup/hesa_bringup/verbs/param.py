@@ -20,7 +20,9 @@ def parameter_value(text, declared_type=None):
 
     For a parameter declared a double (``declared_type``, rcl_interfaces' ParameterType), a
     number YAML reads otherwise is sent as a double: ``25`` (an int) and ``1e-3`` (a string
-    to YAML 1.1, which wants ``1.0e-3``), which the node would refuse for their type.
+    to YAML 1.1, which wants ``1.0e-3``), which the node would refuse for their type. For one
+    declared an integer, a whole number written as a float (``4.0``, ``1e3``) is sent as an
+    integer; ``2.5`` stays a double, and the node refuses it with its reason.
     """
     import yaml
     from rcl_interfaces.msg import ParameterType
@@ -32,6 +34,13 @@ def parameter_value(text, declared_type=None):
                 value = float(value)
             except ValueError:
                 pass  # not a number: the node refuses it with its reason
+    if declared_type == ParameterType.PARAMETER_INTEGER and not isinstance(value, bool):
+        try:
+            number = float(value) if isinstance(value, (float, str)) else None
+        except ValueError:
+            number = None   # not a number: the node refuses it with its reason
+        if number is not None and number.is_integer():
+            value = int(number)
     return Parameter('value', value=value).to_parameter_msg().value
 
 
