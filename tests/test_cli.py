@@ -165,3 +165,14 @@ def test_sweep_rerun_and_report_outputs_are_checked_before_the_work(tmp_path):
     done = run_cli('report', '--output', str(a_file), timeout_s=60)
     assert done.returncode == 3 and 'is a file' in done.stderr, done.stderr
     assert sorted(os.listdir(tmp_path)) == ['a_file.txt']
+
+
+def test_numbers_a_message_cannot_hold_are_usage_errors():
+    """A negative count or budget for a uint32 field was a SystemError traceback (exit 1)."""
+    for argv in (('excite', '--periods', '-1'), ('optimize', '--budget', '-5'),
+                 ('kfold', '--particles', '-1'), ('optimize', '--iterations', str(2**32)),
+                 ('echo', '/hesa/twin/efficiency', '--count', '-1'),
+                 ('evaluate', '--timeout', '-1'), ('demo', '--timeout', 'nan')):
+        done = run_cli(*argv)
+        assert done.returncode == 2, (argv, done.stderr)
+        assert 'Traceback' not in done.stderr and argv[-2] in done.stderr, argv

@@ -23,6 +23,9 @@ EXIT_REFUSED = 3       # the node (or the command) refused the request; the reas
 EXIT_CANCELLED = 4
 EXIT_BUSY = 5          # the node is at its job limit; try again later
 
+#: The largest value of a message's uint32 field (counts, budgets, ids).
+UINT32_MAX = 2**32 - 1
+
 
 def bounded(kind, low, high=None):
     """
@@ -73,18 +76,24 @@ def add_swarm_arguments(parser):
     group.add_argument('--method', default='',
                        help='hi_pso_recommended (default), hi_pso_improved, hi_pso (the '
                             "study's rule), hi_pso_standard, pso (conventional, continuous)")
-    group.add_argument('--particles', type=int, default=0, help='swarm size p')
-    group.add_argument('--iterations', type=int, default=0, help='swarm updates n')
-    group.add_argument('--budget', type=int, default=0, help='unique evaluations (0: no limit)')
-    group.add_argument('--seed', type=int, default=0, help='random seed')
+    group.add_argument('--particles', type=bounded(int, 0, UINT32_MAX), default=0,
+                       help='swarm size p')
+    group.add_argument('--iterations', type=bounded(int, 0, UINT32_MAX), default=0,
+                       help='swarm updates n')
+    group.add_argument('--budget', type=bounded(int, 0, UINT32_MAX), default=0,
+                       help='unique evaluations (0: no limit)')
+    group.add_argument('--seed', type=bounded(int, -2**63, 2**63 - 1), default=0,
+                       help='random seed')
     group.add_argument('--objective', default='', choices=('', 'eta_r', 'eta_load'),
                        help="eta_r (default, the study's E_ele/E_mech) or eta_load")
 
 
 def add_call_arguments(parser, timeout):
     """Add --timeout, --wait, --json."""
-    parser.add_argument('--timeout', type=float, default=timeout, help='answer timeout [s]')
-    parser.add_argument('--wait', type=float, default=5.0, help='wait for the node [s]')
+    parser.add_argument('--timeout', type=bounded(float, 0.0), default=timeout,
+                        help='answer timeout [s]')
+    parser.add_argument('--wait', type=bounded(float, 0.0), default=5.0,
+                        help='wait for the node [s]')
     parser.add_argument('--json', action='store_true', help='print the response as JSON')
 
 

@@ -20,7 +20,8 @@ import time
 
 from .launch import add_graph_arguments, prepare
 from .validate import run_lines
-from ..cli_common import add_swarm_arguments, EXIT_NO_ANSWER, EXIT_OK, fail, OPTIMIZER, TWIN
+from ..cli_common import add_swarm_arguments, bounded, EXIT_NO_ANSWER, EXIT_OK, fail, \
+    OPTIMIZER, TWIN
 from ..client import RosClient
 
 HELP = ('the main job end to end: k-fold study, a rig bag replayed into the graph and '
@@ -42,7 +43,8 @@ def add_arguments(parser):
     add_swarm_arguments(parser)
     parser.add_argument('--run-name', default='', help='memory pool name')
     parser.add_argument('--params-file', help='ROS parameter file (default: hesa_bringup config)')
-    parser.add_argument('--timeout', type=float, default=3600.0, help='answer timeout [s]')
+    parser.add_argument('--timeout', type=bounded(float, 0.0), default=3600.0,
+                        help='answer timeout [s]')
     parser.add_argument('--bag', default=None,
                         help='rig bag to replay and validate (default: bags/%s)' % DEFAULT_BAG)
     parser.add_argument('--replay-rate', type=float, default=2.0,

@@ -4,7 +4,7 @@ import json
 
 from hesa_twin_pkg.topics import TOPICS
 
-from ..cli_common import EXIT_NO_ANSWER, EXIT_OK, fail, msg_to_dict
+from ..cli_common import bounded, EXIT_NO_ANSWER, EXIT_OK, fail, msg_to_dict
 from ..client import RosClient
 
 HELP = "print messages of one of the project's topics"
@@ -12,8 +12,9 @@ HELP = "print messages of one of the project's topics"
 
 def add_arguments(parser):
     parser.add_argument('topic', help=', '.join(TOPICS))
-    parser.add_argument('--count', type=int, default=0, help='stop after N messages (0: Ctrl-C)')
-    parser.add_argument('--timeout', type=float, default=None,
+    parser.add_argument('--count', type=bounded(int, 0), default=0,
+                        help='stop after N messages (0: Ctrl-C)')
+    parser.add_argument('--timeout', type=bounded(float, 0.0), default=None,
                         help='stop after this many seconds')
     parser.add_argument('--json', action='store_true', help='one JSON object per line')
 

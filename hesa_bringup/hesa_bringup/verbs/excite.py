@@ -1,7 +1,7 @@
 """hesa excite: make the twin publish a design under a duty cycle (/hesa/twin/run_excitation)."""
 
 from ..cli_common import add_call_arguments, add_cycle_arguments, add_design_arguments, \
-    cycle_msg, design_msg, print_response, TWIN
+    bounded, cycle_msg, design_msg, print_response, TWIN, UINT32_MAX
 from ..client import RosClient
 from ..format import evaluation_lines
 
@@ -12,7 +12,7 @@ def add_arguments(parser):
     parser.description = 'Call %s/run_excitation; watch it with hesa echo.' % TWIN
     add_design_arguments(parser)
     add_cycle_arguments(parser)
-    parser.add_argument('--periods', type=int, default=0,
+    parser.add_argument('--periods', type=bounded(int, 0, UINT32_MAX), default=0,
                         help='periods to publish (0: until stop)')
     parser.add_argument('--real-time-factor', type=float, default=0.0,
                         help='1 = real time, 10 = ten times faster (0: the node parameter)')
