@@ -100,3 +100,20 @@ def test_truncated_or_corrupt_bag_gives_a_clear_error(bags, tmp_path):
     (broken / 'metadata.yaml').unlink()
     with pytest.raises(BagError, match='incomplete'):
         validate_bags([broken], load_parameters())
+
+
+def test_a_record_without_motion_or_force_is_refused_not_a_perfect_match():
+    """Every metric came out 0 (NRMSE 0 %, c_pk 0, exit 0) for a rig at rest."""
+    from hesa_rig_pkg.core.recording import RigRecord, RunInfo
+    from hesa_rig_pkg.core.signals import SignalError
+    from hesa_rig_pkg.core.validation import validate_record
+    params = load_parameters()
+    t = np.arange(0.0, 5.0, 0.001)
+    moving = 0.01 * np.sin(2 * np.pi * t)
+    force = 1500.0 * np.cos(2 * np.pi * t)
+    still = np.zeros_like(t)
+    for z, f, channel in ((still, still, 'displacement'), (moving, still, 'force'),
+                          (still + 0.002, force, 'displacement')):
+        record = RigRecord(RunInfo(), t, z, f, still, still)
+        with pytest.raises(SignalError, match='the %s channel never changes' % channel):
+            validate_record(record, params)

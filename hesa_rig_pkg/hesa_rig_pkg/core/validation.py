@@ -433,6 +433,13 @@ def prepare(record, window_s=VELOCITY_WINDOW_S, steady_tolerance=STEADY_TOLERANC
         if not np.all(np.isfinite(arr)):
             raise SignalError('run %d: the %s channel holds NaN or infinity'
                               % (record.info.run_id, name))
+    for name, arr in (('displacement', z), ('force', record.force_n)):
+        # a record of a rig at rest, or of a sensor not connected: every metric would come out
+        # 0 (a "perfect" match) for nothing compared
+        if np.ptp(arr) == 0.0:
+            raise SignalError('run %d: the %s channel never changes (%g throughout): nothing '
+                              'to compare (was the actuator moving and the sensor connected?)'
+                              % (record.info.run_id, name, float(np.asarray(arr)[0])))
     v = refine_reversals(t, z, velocity(t, z, window_s=window_s))
     z_twin = smoothed_displacement(t, z, window_s)
     f = np.asarray(record.force_n, dtype=float)
