@@ -176,3 +176,19 @@ def test_numbers_a_message_cannot_hold_are_usage_errors():
         done = run_cli(*argv)
         assert done.returncode == 2, (argv, done.stderr)
         assert 'Traceback' not in done.stderr and argv[-2] in done.stderr, argv
+
+
+def test_demo_refuses_a_bag_it_cannot_validate_and_a_bad_rate_before_the_work(tmp_path):
+    """These failed only after the graph's k-fold study, one with a traceback (exit 1)."""
+    import numpy as np
+    from hesa_rig_pkg.core.recording import RigRecord, RunInfo, write_runs
+    t = np.arange(0.0, 5.0, 0.001)
+    still = np.zeros_like(t)
+    write_runs(tmp_path / 'at_rest', [RigRecord(RunInfo(), t, still, still, still, still)])
+    for argv, reason in ((('--bag', str(tmp_path / 'at_rest')), 'never changes'),
+                         (('--replay-rate', '0'), '--replay-rate: rate 0.0 must be in')):
+        done = run_cli('demo', *argv, '--save', str(tmp_path / 'demo.rrd'), timeout_s=60)
+        assert done.returncode == 3, (argv, done.stderr)
+        assert 'Traceback' not in done.stderr and reason in done.stderr, (argv, done.stderr)
+        assert 'starting the HESA graph' not in done.stderr, argv
+    assert sorted(os.listdir(tmp_path)) == ['at_rest']

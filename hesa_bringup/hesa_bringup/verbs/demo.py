@@ -146,6 +146,23 @@ def main(args):
     if not args.no_replay and (bag is None or not (bag / 'metadata.yaml').exists()):
         return fail('demo', 'no rig bag to replay (%s); give --bag or --no-replay'
                     % (bag or 'bags/%s not found' % DEFAULT_BAG))
+    validation = None
+    if not args.no_replay:
+        # the rate and the bag are checked before the minutes of work: the offline validation
+        # (a few seconds) is made now and printed at the end
+        from hesa_rig_pkg.core.bags import BagError
+        from hesa_rig_pkg.core.replay_schedule import check_rate, ScheduleError
+        from hesa_rig_pkg.core.signals import SignalError
+        from hesa_rig_pkg.core.validation import ValidationError
+        try:
+            check_rate(args.replay_rate)
+        except ScheduleError as err:
+            return fail('demo', '--replay-rate: %s' % err)
+        try:
+            validation = _validation_lines(bag, args.params_file)
+        except (BagError, SignalError, ValidationError) as err:
+            text = str(err)     # the bag's path once, whether the reason names it or not
+            return fail('demo', text if str(bag) in text else '%s: %s' % (bag, text))
     save = Path(args.save) if args.save else data_dir('demo', 'demo-%s.rrd' % datetime.now()
                                                       .strftime('%Y%m%d-%H%M%S'))
     save.parent.mkdir(parents=True, exist_ok=True)
@@ -171,7 +188,7 @@ def main(args):
     print()
     print('\n'.join(tracking_lines(periods)))
     print()
-    print('\n'.join(_validation_lines(bag, args.params_file)))
+    print('\n'.join(validation))
     print()
     print('Rerun recordings: %s (live graph: loops, power, tracking, optimizer) and %s '
           '(k-fold matrix)' % (save, kfold_rrd))
