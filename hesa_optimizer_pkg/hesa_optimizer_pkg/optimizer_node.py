@@ -40,7 +40,7 @@ from hesa_twin_pkg.core.design import DESIGN_FIELDS
 from hesa_twin_pkg.core.parameters import load_parameters, ParameterError
 from hesa_twin_pkg.core.paths import data_dir
 from hesa_twin_pkg.limits import DEFAULT_MAX_GRID_STEPS, grid_limit_error
-from hesa_twin_pkg.node_common import message_digest, run_node
+from hesa_twin_pkg.node_common import message_digest, run_node, StartRefused
 from hesa_twin_pkg.topics import EVENTS_QOS
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, \
     SetParametersResult
@@ -87,7 +87,10 @@ class OptimizerNode(Node):
         self._started = time.monotonic()
         self._declare_parameters()
         path = self.get_parameter('twin_parameters_file').value
-        self._file_params = load_parameters(path or None)
+        try:
+            self._file_params = load_parameters(path or None)
+        except (OSError, ParameterError) as err:
+            raise StartRefused('twin_parameters_file: %s' % err) from err
         self._file_source = 'file %s' % path if path else 'the packaged defaults'
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._store_parameters)

@@ -24,7 +24,7 @@ import time
 from builtin_interfaces.msg import Time
 from hesa_msgs.msg import RigCommand, RigRun, RigSample
 from hesa_msgs.srv import StartRigTest
-from hesa_twin_pkg.node_common import declare_parameters
+from hesa_twin_pkg.node_common import declare_parameters, StartRefused
 from hesa_twin_pkg.topics import LATCHED_QOS, SAMPLES_PUBLISHER_QOS
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
@@ -91,7 +91,7 @@ class RigEmulatorNode(Node):
             self._plant_factory = PlantFactory(
                 self.get_parameter('plant_parameters_file').value)
         except PlantError as err:
-            raise SystemExit('rig emulator: %s' % err)
+            raise StartRefused('plant_parameters_file: %s' % err) from err
         self._limits = RigLimits()
         self._warm_up()
         self._lock = threading.Lock()

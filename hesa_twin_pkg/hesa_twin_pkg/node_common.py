@@ -37,6 +37,10 @@ ROSOUT_ON_DEAD_CONTEXT = 'Failed to publish log message to rosout'
 LATE_CALLBACK_MARKERS = (ROSOUT_ON_DEAD_CONTEXT, 'never retrieved', 'never awaited', 'Traceback')
 
 
+class StartRefused(Exception):
+    """A node's constructor refuses its configuration (a file a parameter names, say)."""
+
+
 def declare_parameters(node, table):
     """
     Declare a node's parameters from ``{name: (default, description, range, read_only)}``.
@@ -93,10 +97,10 @@ def run_node(node_class, args=None, num_threads=4):
                    signal_handler_options=SignalHandlerOptions.NO)
         try:
             node = node_class()  # a signal during a slow constructor stops right after it
-        except (ParameterException, TwinError) as err:
-            # a value refused at start (out of its declared range, of the wrong type, or
-            # twin constants the core refuses): the reason in one line and exit 2, as a
-            # command-line tool refuses its arguments
+        except (ParameterException, TwinError, OSError, StartRefused) as err:
+            # a value refused at start (out of its declared range, of the wrong type, twin
+            # constants the core refuses, a file a parameter names that cannot be read): the
+            # reason in one line and exit 2, as a command-line tool refuses its arguments
             print('%s: refused at start: %s' % (Path(sys.argv[0]).name or 'node', err),
                   file=sys.stderr, flush=True)
             return EXIT_REFUSED_AT_START

@@ -87,6 +87,13 @@ def test_a_value_out_of_range_is_refused_at_start_and_leaves_no_recording(node_p
         ('hesa_twin_pkg', 'twin_node', ['-p', 'rated_pressure_pa:=100000.0'],
          'rated_pressure_pa'),
         ('hesa_rig_pkg', 'rig_emulator_node', ['-p', 'sample_rate_hz:=10.0'], 'sample_rate_hz'),
+        # a file a parameter names that cannot be read
+        ('hesa_rig_pkg', 'rig_emulator_node',
+         ['-p', 'plant_parameters_file:=%s' % (tmp_path / 'missing.yaml')],
+         'plant_parameters_file'),
+        ('hesa_optimizer_pkg', 'optimizer_node',
+         ['-p', 'twin_parameters_file:=%s' % (tmp_path / 'missing.yaml')],
+         'twin_parameters_file'),
     ]
     for k, (package, executable, ros_args, name) in enumerate(cases):
         log = tmp_path / ('node%d.log' % k)
