@@ -2,7 +2,8 @@
 
 import sys
 
-from ..cli_common import add_design_arguments, bounded, EXIT_OK, EXIT_REFUSED, fail
+from ..cli_common import add_design_arguments, bounded, EXIT_OK, EXIT_REFUSED, fail, \
+    UINT32_MAX
 
 HELP = 'import an Instron CSV export into a rig bag (/hesa/rig/run + /hesa/rig/samples)'
 ROLES = ('time', 'position', 'load', 'voltage', 'current')
@@ -27,7 +28,7 @@ def add_arguments(parser):
                             help='flip the sign of the %s channel' % role)
     parser.add_argument('--test-name', default='', help='test name (default: the file name)')
     parser.add_argument('--rig-id', default='instron', help='rig id (default instron)')
-    parser.add_argument('--run-id', type=bounded(int, 0, 2**32 - 1), default=1,
+    parser.add_argument('--run-id', type=bounded(int, 0, UINT32_MAX), default=1,
                         help='run id (default 1)')
     parser.add_argument('--start-time', type=bounded(float, 0.0), default=None,
                         metavar='UNIX_S',
@@ -38,7 +39,7 @@ def add_arguments(parser):
                        help='amplitude Z [mm]')
     group.add_argument('--frequency-hz', type=bounded(float, 0.0), default=0.0,
                        help='frequency f [Hz]')
-    group.add_argument('--periods', type=bounded(int, 0, 2**32 - 1), default=0,
+    group.add_argument('--periods', type=bounded(int, 0, UINT32_MAX), default=0,
                        help='number of periods (0: unknown)')
     parser.add_argument('--json', action='store_true', help='print the summary as JSON')
 
