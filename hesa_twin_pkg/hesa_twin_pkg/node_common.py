@@ -1,6 +1,7 @@
 """Run a node until SIGINT or SIGTERM, then tear it down cleanly (shared by every HESA node)."""
 
 from pathlib import Path
+import re
 import signal
 import sys
 import threading
@@ -63,6 +64,11 @@ def declare_parameters(node, table):
         node.declare_parameter(name, default, descriptor)
 
 
+def ros_arguments_reason(err):
+    """Return rcl's reason for refusing a command line, less the C source locations it appends."""
+    return re.sub(r',? at /\S+:\d+', '', str(err)).strip()
+
+
 def run_node(node_class, args=None, num_threads=4):
     """
     Spin ``node_class()`` on a multi-threaded executor until SIGINT or SIGTERM; return 0.
@@ -92,17 +98,24 @@ def run_node(node_class, args=None, num_threads=4):
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, on_signal)
     node, quiet = None, False
+    name = Path(sys.argv[0]).name or 'node'
     try:
-        rclpy.init(args=sys.argv if args is None else args,
-                   signal_handler_options=SignalHandlerOptions.NO)
+        try:
+            rclpy.init(args=sys.argv if args is None else args,
+                       signal_handler_options=SignalHandlerOptions.NO)
+        except RuntimeError as err:
+            # rcl refuses the command line (``-p`` without ``:=``, a ``--params-file`` that
+            # cannot be read); its RCLError is private to rclpy, a RuntimeError in public
+            print('%s: refused at start: %s' % (name, ros_arguments_reason(err)),
+                  file=sys.stderr, flush=True)
+            return EXIT_REFUSED_AT_START
         try:
             node = node_class()  # a signal during a slow constructor stops right after it
         except (ParameterException, TwinError, OSError, StartRefused) as err:
             # a value refused at start (out of its declared range, of the wrong type, twin
             # constants the core refuses, a file a parameter names that cannot be read): the
             # reason in one line and exit 2, as a command-line tool refuses its arguments
-            print('%s: refused at start: %s' % (Path(sys.argv[0]).name or 'node', err),
-                  file=sys.stderr, flush=True)
+            print('%s: refused at start: %s' % (name, err), file=sys.stderr, flush=True)
             return EXIT_REFUSED_AT_START
         executor = MultiThreadedExecutor(num_threads=num_threads)
         executor.add_node(node)

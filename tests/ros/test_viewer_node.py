@@ -73,7 +73,11 @@ def test_bridge_logs_every_period_of_a_real_excitation(node_processes, ros_node,
 
 def test_a_value_out_of_range_is_refused_at_start_and_leaves_no_recording(node_processes,
                                                                           tmp_path):
-    """Every node: the reason in one line, exit 2, no traceback; the viewer opens no file."""
+    """Every node: the reason in one line, exit 2, no traceback; the viewer opens no file.
+
+    The reason names the value (or the argument rcl could not parse) without rcl's C source
+    locations.
+    """
     rrd = tmp_path / 'refused.rrd'
     cases = [
         ('hesa_viewer_pkg', 'viewer_node', ['-p', 'save_path:=%s' % rrd,
@@ -94,6 +98,10 @@ def test_a_value_out_of_range_is_refused_at_start_and_leaves_no_recording(node_p
         ('hesa_optimizer_pkg', 'optimizer_node',
          ['-p', 'twin_parameters_file:=%s' % (tmp_path / 'missing.yaml')],
          'twin_parameters_file'),
+        # a command line rcl itself refuses (a private RCLError traceback, exit 1, before)
+        ('hesa_twin_pkg', 'twin_node', ['-p', 'badsyntax'], "'-p badsyntax'"),
+        ('hesa_rig_pkg', 'recorder_node', ['--params-file', str(tmp_path / 'missing.yaml')],
+         'missing.yaml'),
     ]
     for k, (package, executable, ros_args, name) in enumerate(cases):
         log = tmp_path / ('node%d.log' % k)
@@ -101,5 +109,5 @@ def test_a_value_out_of_range_is_refused_at_start_and_leaves_no_recording(node_p
         assert proc.wait(timeout=60) == 2, log.read_text()
         text = log.read_text()
         assert 'refused at start' in text and name in text, text
-        assert 'Traceback' not in text, text
+        assert 'Traceback' not in text and '.c:' not in text, text
     assert sorted(p.name for p in tmp_path.iterdir() if 'refused' in p.name) == []
