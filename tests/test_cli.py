@@ -147,6 +147,14 @@ def test_view_and_replay_refuse_bad_numbers_before_anything_starts(tmp_path):
         done = run_cli('replay', bag, '--rate', rate)
         assert done.returncode == 3, (rate, done.stderr)
         assert 'must be in (0, 1000]' in done.stderr and 'replaying' not in done.stderr, rate
+    import pytest
+    from hesa_bringup.cli import build_parser
+    parser = build_parser()
+    for argv in (('--clock-hz', 'nan'), ('--clock-hz', '1e9'), ('--delay', 'nan'),
+                 ('--delay', '-1'), ('--wait-for-subscribers', 'inf')):
+        with pytest.raises(SystemExit) as refused:   # the parser, in this process
+            parser.parse_args(['replay', bag, *argv])
+        assert refused.value.code == 2, argv
     assert os.listdir(tmp_path) == []
 
 

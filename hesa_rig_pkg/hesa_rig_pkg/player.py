@@ -15,7 +15,7 @@ import time
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from .core.bags import BagError, open_bag
-from .core.replay_schedule import check_rate, Schedule
+from .core.replay_schedule import check_clock_hz, check_rate, check_wait, Schedule
 
 
 def qos_from_bag(profiles, fallback):
@@ -52,6 +52,7 @@ class Player:
         self.path = path
         self.rate = check_rate(rate)     # before the bag is opened or anything is printed
         self.loop = bool(loop)
+        clock_hz = check_clock_hz(clock_hz)
         self.clock_period_s = 1.0 / clock_hz if clock_hz > 0 else 0.0
         with open_bag(path) as bag:
             info = bag.topics
@@ -110,9 +111,9 @@ class Player:
         """
         Wait until every volatile topic has a subscriber (latched ones serve late joiners).
 
-        Return True when they have, False after ``timeout_s``.
+        Return True when they have, False after ``timeout_s`` (in [0, MAX_WAIT_S]).
         """
-        deadline = time.monotonic() + timeout_s
+        deadline = time.monotonic() + check_wait(timeout_s, 'the wait for subscribers')
         volatile = [pub for pub in self.publishers.values()
                     if pub.qos_profile.durability != DurabilityPolicy.TRANSIENT_LOCAL]
         while any(pub.get_subscription_count() == 0 for pub in volatile):
@@ -122,8 +123,12 @@ class Player:
         return True
 
     def play(self, start_delay_s=0.0):
-        """Publish the bag (every pass when looping); return the per-topic counts."""
-        start = time.monotonic() + start_delay_s
+        """Publish the bag (every pass when looping); return the per-topic counts.
+
+        ``start_delay_s`` (in [0, MAX_WAIT_S]) is waited first: NaN had scheduled every
+        message at NaN and the replay ended at once, publishing nothing.
+        """
+        start = time.monotonic() + check_wait(start_delay_s, 'the start delay')
         schedule = Schedule(self.bag_start_ns, self.bag_end_ns, self.rate, start)
         next_clock = start
         if self.clock_period_s:

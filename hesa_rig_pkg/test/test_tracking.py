@@ -1,6 +1,7 @@
 """The tracking twin core: chunked stepping equals one offline run; consistent starts."""
 
-from hesa_rig_pkg.core.replay_schedule import Schedule, ScheduleError
+from hesa_rig_pkg.core.replay_schedule import (check_clock_hz, check_wait, MAX_CLOCK_HZ,
+                                               MAX_WAIT_S, Schedule, ScheduleError)
 from hesa_rig_pkg.core.rig_commands import CommandError, validate_command, validate_resistance
 from hesa_rig_pkg.core.signals import velocity
 from hesa_rig_pkg.core.tracking import PERIOD_FIELDS, TrackingError, TrackingTwin
@@ -157,3 +158,14 @@ def test_replay_schedule_maps_bag_time_to_wall_time_and_loops():
     assert s.duration_s() == pytest.approx(1.0)
     with pytest.raises(ScheduleError):
         Schedule(0, 1, 0.0, 0.0)
+
+
+def test_a_replays_clock_rate_and_waits_are_finite_and_bounded():
+    """A wait of NaN had scheduled every message at NaN; a 1e9 Hz clock starved the messages."""
+    assert check_clock_hz(0) == 0.0 and check_clock_hz(MAX_CLOCK_HZ) == MAX_CLOCK_HZ
+    assert check_wait(0, 'the start delay') == 0.0 and check_wait(MAX_WAIT_S, 'x') == MAX_WAIT_S
+    for bad in (-1.0, float('nan'), float('inf'), 1e9):
+        with pytest.raises(ScheduleError, match='/clock rate'):
+            check_clock_hz(bad)
+        with pytest.raises(ScheduleError, match='the start delay'):
+            check_wait(bad, 'the start delay')

@@ -4,12 +4,13 @@ import signal
 import sys
 import threading
 
-from ..cli_common import EXIT_OK, EXIT_REFUSED, fail
+from ..cli_common import bounded, EXIT_OK, EXIT_REFUSED, fail
 
 HELP = 'replay a rosbag2 bag into the graph (recorded timing and QoS, plus /clock)'
 
 
 def add_arguments(parser):
+    from hesa_rig_pkg.core.replay_schedule import MAX_CLOCK_HZ, MAX_WAIT_S
     parser.description = (
         'Publish the recorded topics of BAG (raw CDR) at their recorded times, with the QoS '
         'the bag recorded (latched topics transient local), plus /clock, as ros2 bag play '
@@ -19,11 +20,12 @@ def add_arguments(parser):
                         'fast)')
     parser.add_argument('--loop', action='store_true', help='replay until Ctrl-C')
     parser.add_argument('--topics', nargs='+', default=None, help='replay only these topics')
-    parser.add_argument('--clock-hz', type=float, default=100.0,
+    parser.add_argument('--clock-hz', type=bounded(float, 0.0, MAX_CLOCK_HZ), default=100.0,
                         help='/clock publishing rate in wall time [Hz] (0: no /clock)')
-    parser.add_argument('--delay', type=float, default=1.0,
+    parser.add_argument('--delay', type=bounded(float, 0.0, MAX_WAIT_S), default=1.0,
                         help='wait this long for subscribers to match before playing [s]')
-    parser.add_argument('--wait-for-subscribers', type=float, default=0.0, metavar='S',
+    parser.add_argument('--wait-for-subscribers', type=bounded(float, 0.0, MAX_WAIT_S),
+                        default=0.0, metavar='S',
                         help='first wait up to S seconds until every volatile topic has a '
                              'subscriber')
 
@@ -34,8 +36,6 @@ def main(args):
     from hesa_rig_pkg.player import Player
 
     from ..client import RosClient
-    if args.clock_hz < 0 or args.delay < 0:
-        return fail('replay', '--clock-hz and --delay must be >= 0')
     with RosClient('hesa_replay') as ros:
         try:
             player = Player(ros.node, args.bag, rate=args.rate, loop=args.loop,

@@ -17,6 +17,11 @@ class ScheduleError(ValueError):
 
 #: Fastest replay rate (bag seconds per wall second).
 MAX_RATE = 1000.0
+#: Fastest /clock publishing rate [Hz of wall time]: at 1e9 Hz the ticks starved the
+#: messages (2 of a bag's 18,105 samples went out in 18 s).
+MAX_CLOCK_HZ = 1000.0
+#: Longest wait [s] before a replay starts or for its subscribers.
+MAX_WAIT_S = 3600.0
 
 
 def check_rate(rate):
@@ -25,6 +30,23 @@ def check_rate(rate):
     if not (math.isfinite(rate) and 0.0 < rate <= MAX_RATE):
         raise ScheduleError('rate %r must be in (0, %g]' % (rate, MAX_RATE))
     return rate
+
+
+def check_clock_hz(clock_hz):
+    """Return ``clock_hz`` as a float, else raise ScheduleError: 0 (no /clock) to MAX_CLOCK_HZ."""
+    clock_hz = float(clock_hz)
+    if not (math.isfinite(clock_hz) and 0.0 <= clock_hz <= MAX_CLOCK_HZ):
+        raise ScheduleError('/clock rate %r Hz must be 0 (no /clock) or in (0, %g]' % (
+            clock_hz, MAX_CLOCK_HZ))
+    return clock_hz
+
+
+def check_wait(seconds, what):
+    """Return ``seconds`` as a float, else raise ScheduleError naming ``what``: 0 to MAX_WAIT_S."""
+    seconds = float(seconds)
+    if not (math.isfinite(seconds) and 0.0 <= seconds <= MAX_WAIT_S):
+        raise ScheduleError('%s %r s must be in [0, %g]' % (what, seconds, MAX_WAIT_S))
+    return seconds
 
 
 @dataclass
