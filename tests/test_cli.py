@@ -137,7 +137,7 @@ def test_reproduce_refuses_bad_numbers_and_another_runs_pool_before_the_work(tmp
     assert pool.read_bytes() == before and os.listdir(tmp_path) == ['pool.json']
 
 
-def test_view_and_replay_refuse_bad_numbers_before_anything_starts(tmp_path):
+def test_view_replay_and_record_refuse_bad_numbers_before_anything_starts(tmp_path):
     bag = str(Path(__file__).resolve().parents[1] / 'bags' / 'prototype_10mm_1hz')
     for argv in (('--keep', '0'), ('--grpc-port', '70000'), ('--duration', 'nan'),
                  ('--keep', 'x')):
@@ -155,6 +155,10 @@ def test_view_and_replay_refuse_bad_numbers_before_anything_starts(tmp_path):
         with pytest.raises(SystemExit) as refused:   # the parser, in this process
             parser.parse_args(['replay', bag, *argv])
         assert refused.value.code == 2, argv
+    for duration in ('nan', '-1'):   # NaN had recorded until Ctrl-C, like 0
+        with pytest.raises(SystemExit) as refused:
+            parser.parse_args(['record', '--output', str(tmp_path / 'b'), '--duration', duration])
+        assert refused.value.code == 2, duration
     assert os.listdir(tmp_path) == []
 
 

@@ -4,7 +4,7 @@ import signal
 import sys
 import time
 
-from ..cli_common import EXIT_OK, EXIT_REFUSED, fail
+from ..cli_common import bounded, EXIT_OK, EXIT_REFUSED, fail
 
 HELP = 'record topics into a rosbag2 MCAP bag (or --repair a killed recording)'
 
@@ -20,7 +20,7 @@ def add_arguments(parser):
     parser.add_argument('--topics', nargs='+', default=None,
                         help='topics to record (default: /hesa/rig/run /hesa/rig/samples; '
                              "'all': every topic of the graph)")
-    parser.add_argument('--duration', type=float, default=0.0,
+    parser.add_argument('--duration', type=bounded(float, 0.0), default=0.0,
                         help='stop after this many seconds (0: Ctrl-C)')
     parser.add_argument('--log-time', choices=('receive', 'header'), default='receive',
                         help="bag timestamps: the receive time (rosbag2's default) or the "
@@ -39,8 +39,6 @@ def main(args):
         print('repaired %s: %d messages recovered (the damaged original is kept as %s.damaged)'
               % (args.repair, n, args.repair.rstrip('/')))
         return EXIT_OK
-    if args.duration < 0:
-        return fail('record', '--duration %g must be >= 0' % args.duration)
     return _record(args)
 
 
