@@ -6,9 +6,10 @@ Catalogue units at this edge (mm, cc/rev, Hz); SI on the wire. A verb module
 numba or the cores.
 """
 
-import argparse
 import json
 import sys
+
+from hesa_twin_pkg.cli_arguments import bounded, UINT32_MAX  # noqa: F401  (re-exported)
 
 from .client import ClientError  # noqa: F401  (re-exported for the verbs)
 
@@ -22,30 +23,6 @@ EXIT_NO_ANSWER = 2     # no node answered in time, or it went away mid-call
 EXIT_REFUSED = 3       # the node (or the command) refused the request; the reason is printed
 EXIT_CANCELLED = 4
 EXIT_BUSY = 5          # the node is at its job limit; try again later
-
-#: The largest value of a message's uint32 field (counts, budgets, ids).
-UINT32_MAX = 2**32 - 1
-
-
-def bounded(kind, low, high=None):
-    """
-    Return an argparse type: a ``kind`` (int or float) in [low, high] (high None: no cap).
-
-    A value outside is a usage error naming the range (exit 2), before anything starts; NaN
-    is never in range.
-    """
-    def parse(text):
-        try:
-            value = kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError('%r is not %s' % (
-                text, 'an integer' if kind is int else 'a number')) from None
-        if not (value >= low and (high is None or value <= high)):
-            raise argparse.ArgumentTypeError('%s is outside [%s, %s]' % (
-                text, low, 'inf' if high is None else high))
-        return value
-    parse.__name__ = kind.__name__
-    return parse
 
 
 def add_design_arguments(parser):

@@ -2,7 +2,8 @@
 
 from hesa_twin_pkg.core.catalogue import learning_space_grid, STUDY_DUTY_CYCLES
 from hesa_twin_pkg.core.design import DESIGN_FIELDS
-from hesa_twin_pkg.core.sweep import main, optimum_table, robust_designs, run_sweep
+from hesa_twin_pkg.core.sweep import optimum_table, robust_designs, run_sweep
+from hesa_twin_pkg.sweep_cli import main
 import numpy as np
 import pandas as pd
 
@@ -41,6 +42,28 @@ def test_sweep_command_prints_the_tables(tmp_path, capsys):
     assert 'best worst-case eta_r' in text and 'mm' in text and 'cc/rev' in text
     assert out.exists()
     assert list(STUDY_DUTY_CYCLES)[4] in text
+
+
+def test_the_sweep_command_refuses_a_stride_or_top_below_its_range(tmp_path, capsys):
+    """``--stride 0`` had run the full sweep (taken as 1), ``--top -3`` listed fewer designs."""
+    import pytest
+    for argv in (('--stride', '0'), ('--stride', '-5'), ('--top', '-3'), ('--stride', 'x')):
+        with pytest.raises(SystemExit) as refused:
+            main([*argv, '--output', str(tmp_path / 's.parquet'), '--no-progress'])
+        assert refused.value.code == 2, argv
+        assert argv[0] in capsys.readouterr().err, argv
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_twin_code_digest_covers_the_model_and_not_the_command_lines():
+    """A command-line or file-handling edit must not invalidate every cached sweep and pool."""
+    from hesa_twin_pkg.core import revision, sweep
+    names = [f.name for f in revision.fingerprinted_files()]
+    for model in ('kernel.py', 'model.py', 'physics.py', 'batch.py', 'parameters.py',
+                  'catalogue.py', 'design.py', 'validity.py', 'sweep.py'):
+        assert model in names, model
+    assert 'paths.py' not in names and 'revision.py' not in names
+    assert not hasattr(sweep, 'main') and not hasattr(sweep, 'argparse')
 
 
 def test_sweep_records_fingerprint_preset_and_objective(tmp_path, monkeypatch, capsys):

@@ -40,7 +40,7 @@ def _has_output(argv):
 
 
 def main(argv):
-    from hesa_twin_pkg.core.sweep import main as sweep_main
+    from hesa_twin_pkg.sweep_cli import main as sweep_main
     try:
         argv, rerun_path = peel_rerun(list(argv))
     except ValueError as err:

@@ -28,6 +28,7 @@ import sys
 import time
 from typing import Dict, List
 
+from hesa_twin_pkg.cli_arguments import bounded
 import numpy as np
 
 from . import kfold as KF
@@ -225,20 +226,6 @@ def print_c(res, table, out=sys.stdout):
       f"{pk['is_best_mean']}, is the best worst-case design: {pk['is_best_worst_case']}")
 
 
-def _at_least(low):
-    """Return an argparse type: an integer not below ``low`` (a usage error otherwise)."""
-    def parse(text):
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError('%r is not an integer' % text) from None
-        if value < low:
-            raise argparse.ArgumentTypeError('%d is below %d' % (value, low))
-        return value
-    parse.__name__ = 'integer >= %d' % low
-    return parse
-
-
 def _default_dir() -> Path:
     # never the caller's working folder: $HESA_RESULTS_DIR or data_dir('results')
     return Path(os.environ.get('HESA_RESULTS_DIR') or data_dir('results'))
@@ -246,16 +233,16 @@ def _default_dir() -> Path:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog='hesa reproduce', description=__doc__.split('\n\n')[1])
-    ap.add_argument('--trials', type=_at_least(1), default=10)
+    ap.add_argument('--trials', type=bounded(int, 1), default=10)
     ap.add_argument('--cycle', default='C2', help='study cycle of experiment (a)')
-    ap.add_argument('--particles', type=_at_least(1), default=20)
-    ap.add_argument('--iterations', type=_at_least(1), default=40)
-    ap.add_argument('--seed', type=_at_least(0), default=0)
+    ap.add_argument('--particles', type=bounded(int, 1), default=20)
+    ap.add_argument('--iterations', type=bounded(int, 1), default=40)
+    ap.add_argument('--seed', type=bounded(int, 0), default=0)
     ap.add_argument('--kfold-variant', default='study', choices=('study', 'standard',
                                                                  'improved'))
-    ap.add_argument('--kfold-budget', type=_at_least(1), default=None,
+    ap.add_argument('--kfold-budget', type=bounded(int, 1), default=None,
                     help='unique evaluations per group (default: particles x iterations)')
-    ap.add_argument('--loop-samples', type=_at_least(0), default=200,
+    ap.add_argument('--loop-samples', type=bounded(int, 0), default=200,
                     help='points per stored force-displacement loop (0: none)')
     ap.add_argument('--pool', default=None,
                     help='memory-pool JSON (default: kfold_pool_<variant>_seed<seed>_<digest of '

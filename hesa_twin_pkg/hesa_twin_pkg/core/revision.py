@@ -13,11 +13,23 @@ from pathlib import Path
 CODE_FINGERPRINT_KEY = 'hesa.twin_code_fingerprint'
 
 
+#: Core files that cannot change a result: where files go and how they are written
+#: (``paths``), and this digest's own code. Every other ``core/*.py`` is hashed, so a new
+#: model file is in the digest without being listed; the command lines live outside ``core``.
+NOT_IN_FINGERPRINT = frozenset({'paths.py', 'revision.py'})
+
+
+def fingerprinted_files():
+    """Return the twin core's sources the digest covers, sorted by name."""
+    return [f for f in sorted(Path(__file__).parent.glob('*.py'))
+            if f.name not in NOT_IN_FINGERPRINT]
+
+
 @functools.lru_cache(maxsize=1)
 def code_fingerprint() -> str:
     """Return a 16-hex digest of the twin core's Python sources (names and bytes)."""
     h = hashlib.sha256()
-    for f in sorted(Path(__file__).parent.glob('*.py')):
+    for f in fingerprinted_files():
         h.update(f.name.encode())
         h.update(f.read_bytes())
     return h.hexdigest()[:16]

@@ -1,24 +1,19 @@
 """
 Exhaustive sweep of the learning space (82,620 designs) on chosen duty cycles.
 
-    python -m hesa_twin_pkg.core.sweep [--preset gear-motor] [--objective eta_load] \
-        [--params FILE] [--cycles C1 C2 ...] [--output sweep.parquet]
-
-Writes one row per design-cycle (design variables, cycle, every metric, validity
-and its reason) to Parquet, then prints per cycle the true feasible optimum
-(max objective subject to c_pk <= c+; the objective is eta_r, the study's, or
-eta_load) and, over the chosen cycles, the most robust designs (best mean and
-best worst-case objective among designs feasible on every chosen cycle).  Units
-at the edges: bore in mm, displacement in cc/rev.  The Parquet schema metadata
-holds the parameters' fingerprint (``hesa.parameters_fingerprint``), the preset
-and the objective; without ``--output`` the table goes to
-``data_dir('sweeps', '<fingerprint>.parquet')``.
+``run_sweep`` makes one row per design-cycle (design variables, cycle, every metric,
+validity and its reason), written to Parquet; ``optimum_table`` gives per cycle the true
+feasible optimum (max objective subject to c_pk <= c+; the objective is eta_r, the study's,
+or eta_load) and ``robust_designs``, over the chosen cycles, the most robust designs (best
+mean and best worst-case objective among designs feasible on every chosen cycle).  The
+Parquet schema metadata holds the parameters' fingerprint (``hesa.parameters_fingerprint``),
+the twin code's digest, the preset and the objective; a table without a path of its own
+goes to ``data_dir('sweeps', '<fingerprint>.parquet')``.  The command line
+(``hesa sweep``) is ``hesa_twin_pkg.sweep_cli``, outside the core.
 """
 
-import argparse
 from pathlib import Path
 import sys
-import time
 
 import numpy as np
 import pandas as pd
@@ -26,8 +21,7 @@ import pandas as pd
 from .batch import evaluate
 from .catalogue import learning_space_grid, STUDY_DUTY_CYCLES
 from .design import DESIGN_FIELDS, grid_designs
-from .parameters import load_parameters, PRESET_RESOURCES
-from .paths import atomic_output, check_output_file, data_dir
+from .paths import atomic_output, data_dir
 from .revision import code_fingerprint, CODE_FINGERPRINT_KEY
 from .validity import Validity
 
@@ -137,12 +131,6 @@ def run_sweep(params, cycles, output_path=None, progress=True, designs=None,
     return df
 
 
-def _fmt_design(row):
-    return ('D %5.1f mm  D_m %5.1f cc/rev  n_g %4.1f  k_t %.3f N m/A'
-            % (row['bore_m'] * 1e3, row['motor_displacement_m3'] * 1e6, row['gear_ratio'],
-               row['torque_constant_nm_per_a']))
-
-
 def optimum_table(df, objective='eta_r'):
     """Per cycle: the feasible design of max ``objective`` (a DataFrame, one row per cycle)."""
     out = []
@@ -175,74 +163,3 @@ def robust_designs(df, top=5, objective='eta_r'):
                               'torque_constant_nm_per_a']])
     return (stats.sort_values('mean_eta_r', ascending=False).head(top),
             stats.sort_values('min_eta_r', ascending=False).head(top), int(ok.sum()))
-
-
-def print_report(df, top=5, file=None, objective='eta_r'):
-    """Print the optimum table, the robust designs and the validity counts."""
-    file = sys.stdout if file is None else file
-    tab = optimum_table(df, objective)
-    print('Per-cycle feasible optimum (max %s s.t. c_pk <= c+):' % objective, file=file)
-    with pd.option_context('display.width', 160, 'display.max_columns', 20,
-                           'display.float_format', '{:.4f}'.format):
-        print(tab.to_string(index=False, formatters={
-            'bore_mm': '{:.1f}'.format, 'disp_cc': '{:.1f}'.format, 'n_g': '{:.1f}'.format,
-            'k_t': '{:.3f}'.format, 'c_pk': '{:.0f}'.format, 'c_eq': '{:.0f}'.format}),
-            file=file)
-    best_mean, best_worst, n_all = robust_designs(df, top, objective)
-    cycles = ', '.join(df['cycle'].cat.categories)
-    print('\nRobust designs over %s (%d designs feasible on all), objective %s:'
-          % (cycles, n_all, objective), file=file)
-    print('  best mean %s:' % objective, file=file)
-    for _, r in best_mean.iterrows():
-        print('    %s  mean %.4f  worst %.4f'
-              % (_fmt_design(r), r['mean_eta_r'], r['min_eta_r']), file=file)
-    print('  best worst-case %s:' % objective, file=file)
-    for _, r in best_worst.iterrows():
-        print('    %s  mean %.4f  worst %.4f'
-              % (_fmt_design(r), r['mean_eta_r'], r['min_eta_r']), file=file)
-    counts = df['reason_name'].value_counts()
-    print('\nValidity: ' + ', '.join('%s %d' % (k, v) for k, v in counts.items() if v),
-          file=file)
-
-
-def main(argv=None):
-    ap = argparse.ArgumentParser(prog='hesa sweep', description=__doc__.split('\n\n')[0])
-    ap.add_argument('--cycles', nargs='+', default=list(STUDY_DUTY_CYCLES),
-                    choices=list(STUDY_DUTY_CYCLES), help='duty cycles (default all six)')
-    ap.add_argument('--output', default=None,
-                    help='Parquet file to write (default: sweeps/<parameters fingerprint>'
-                    '.parquet in the data folder)')
-    ap.add_argument('--params', default=None,
-                    help='parameter file: packaged format, plain name: value, or a ROS '
-                    'parameter file (its /hesa/twin section); default: the packaged preset')
-    ap.add_argument('--preset', default=None, choices=list(PRESET_RESOURCES),
-                    help="model preset (default: the file's, else study)")
-    ap.add_argument('--objective', default='eta_r', choices=OBJECTIVES,
-                    help='what the optimum table and the robust designs maximize')
-    ap.add_argument('--top', type=int, default=5, help='robust designs to list')
-    ap.add_argument('--no-progress', action='store_true', help='no progress bar')
-    ap.add_argument('--stride', type=int, default=1,
-                    help='evaluate every STRIDE-th design only (quick looks, tests)')
-    args = ap.parse_args(argv)
-    if args.output is not None:
-        check_output_file(args.output)  # before the sweep, not after it
-    params = load_parameters(args.params, preset=args.preset)
-    stride = max(1, args.stride)
-    grid = learning_space_grid()[::stride]
-    output = args.output
-    if output is None:
-        output = default_output(params)
-        if stride > 1:  # a partial table never takes the full sweep's name
-            output = output.with_name('%s-stride%d.parquet' % (params.fingerprint(), stride))
-    t0 = time.perf_counter()
-    df = run_sweep(params, args.cycles, output, progress=not args.no_progress,
-                   designs=grid, objective=args.objective)
-    dt = time.perf_counter() - t0
-    print('Evaluated %d design-cycles in %.1f s (preset %s, parameters %s) -> %s'
-          % (len(df), dt, params.preset, params.fingerprint(), output))
-    print_report(df, args.top, objective=args.objective)
-    return 0
-
-
-if __name__ == '__main__':
-    sys.exit(main())
