@@ -130,7 +130,8 @@ def test_no_header_and_too_few_rows(tmp_path):
     ({'external_resistance_ohm': float('nan')}, 'external_resistance_ohm is nan'),
     ({'run_id': -1}, 'run id -1'),
     ({'run_id': 2**32}, 'run id 4294967296'),
-    ({'start_ns': -5}, 'at or after 1970'),
+    ({'start_ns': -5}, 'from 1970-01-01 to 2038-01-19'),
+    ({'start_ns': 2**31 * 10**9}, 'from 1970-01-01 to 2038-01-19'),  # int32 seconds
     ({'command': Command.sine(-0.01, 1.0, 3)}, 'positive amplitude and frequency'),
     ({'command': Command.sine(0.01, 0.0, 3)}, 'positive amplitude and frequency'),
     ({'command': Command.sine(0.01, 1.0, -1)}, 'number of periods'),
@@ -146,3 +147,20 @@ def test_a_run_description_that_no_rig_run_can_hold_is_refused(tmp_path, kwargs,
     record, _ = import_csv(path, out, design={'bore_m': 0.0}, run_id=2**32 - 1,
                            command=Command.sine(0.01, 1.0, 0))
     assert load_runs(out)[0].info.run_id == 2**32 - 1
+
+
+def test_rows_whose_stamps_a_ros_header_cannot_hold_are_refused(tmp_path):
+    """A time column 1e12 times too large had died in the CDR writer (struct.error)."""
+    t, z, f, u, i = rows(50)
+    path = tmp_path / 'ms.csv'
+    path.write_text(HEADER + ''.join('%.6g,%.5f,%.6f,%.4f,%.5f\n' % (1e12 * a, b, c, d, e)
+                                     for a, b, c, d, e in zip(t, z, f, u, i)))
+    with pytest.raises(CsvError, match='do not fit a ROS stamp'):
+        import_csv(path, tmp_path / 'bag')   # from its modification time: before 1970
+    last = 2**31 * 10**9 - 1                # the last stamp a header holds [ns]
+    with pytest.raises(CsvError, match='do not fit a ROS stamp'):   # 49 ms, from 1 ms before
+        import_csv(plain(tmp_path / 'ok.csv'), tmp_path / 'bag', start_ns=last - 10**6)
+    assert not (tmp_path / 'bag').exists()
+    start = last - 49 * 10**6                # the last row at the last stamp
+    record, _ = import_csv(tmp_path / 'ok.csv', tmp_path / 'bag', start_ns=start)
+    assert load_runs(tmp_path / 'bag')[0].start_ns == start

@@ -233,6 +233,7 @@ def record_from_csv(path, design=None, external_resistance_ohm=0.0, columns=None
     t = arrays['time'] - arrays['time'][0]
     if start_ns is None:
         start_ns = int(round((os.path.getmtime(path) - t[-1]) * 1e9))
+    _check_stamps(path, start_ns, float(t[-1]))
     rate = 1.0 / float(np.median(np.diff(t)))
     info = RunInfo(run_id=int(run_id), rig_id=rig_id,
                    test_name=test_name or path.stem,
@@ -249,6 +250,17 @@ def record_from_csv(path, design=None, external_resistance_ohm=0.0, columns=None
 
 #: RigRun.run_id and RigCommand.periods are uint32.
 _UINT32_MAX = 2**32 - 1
+#: The latest stamp a ROS header holds (builtin_interfaces/Time: int32 seconds, 2038-01-19).
+_STAMP_MAX_NS = (2**31 - 1) * 1_000_000_000 + 999_999_999
+
+
+def _check_stamps(path, start_ns, duration_s):
+    """Raise CsvError unless every row's stamp, from 1970 to 2038, fits a ROS header."""
+    end_ns = int(start_ns) + int(round(duration_s * 1e9))  # exact: float64 steps 256 ns here
+    if not (0 <= start_ns and end_ns <= _STAMP_MAX_NS):
+        raise CsvError('%s: its rows, %.6g s from a start at %.6g s since 1970, do not fit a ROS '
+                       "stamp (1970 to 2038-01-19); check the time column's unit or give "
+                       '--start-time' % (path, duration_s, start_ns / 1e9))
 
 
 def _check_description(path, design, external_resistance_ohm, run_id, start_ns, command):
@@ -257,7 +269,7 @@ def _check_description(path, design, external_resistance_ohm, run_id, start_ns, 
 
     Design values and the load are 0 (unknown: the twin's default) or positive and finite; a
     commanded sine, when given, has a positive amplitude and frequency; ids and counts fit
-    the message's unsigned fields; the start is not before 1970.
+    the message's unsigned fields; the start is within a ROS stamp's range (1970 to 2038).
     """
     def problem(text):
         return CsvError('%s: %s' % (path, text))
@@ -269,8 +281,9 @@ def _check_description(path, design, external_resistance_ohm, run_id, start_ns, 
                           % (name, value))
     if not 0 <= int(run_id) <= _UINT32_MAX:
         raise problem('run id %d must be in [0, %d]' % (run_id, _UINT32_MAX))
-    if start_ns is not None and not 0 <= int(start_ns) < 2**63:
-        raise problem('the start time must be at or after 1970-01-01 (got %s ns)' % start_ns)
+    if start_ns is not None and not 0 <= int(start_ns) <= _STAMP_MAX_NS:
+        raise problem('the start time must be from 1970-01-01 to 2038-01-19, what a ROS stamp '
+                      'holds (got %s ns)' % start_ns)
     if command is not None and command.kind == SINE:
         if not (np.isfinite(command.amplitude_m) and command.amplitude_m > 0.0
                 and np.isfinite(command.frequency_hz) and command.frequency_hz > 0.0):
