@@ -1,5 +1,7 @@
 """
-Evaluate the whole learning space on chosen duty cycles and print the optimum (``hesa sweep``).
+Evaluate the whole learning space on chosen duty cycles and print the optimum.
+
+The command line of ``hesa sweep`` (also ``python -m hesa_twin_pkg.sweep_cli``):
 
     hesa sweep [--preset gear-motor] [--objective eta_load] [--params FILE]
         [--cycles C1 C2 ...] [--output sweep.parquet] [--stride N] [--top N]

@@ -7,9 +7,9 @@ feasible optimum (max objective subject to c_pk <= c+; the objective is eta_r, t
 or eta_load) and ``robust_designs``, over the chosen cycles, the most robust designs (best
 mean and best worst-case objective among designs feasible on every chosen cycle).  The
 Parquet schema metadata holds the parameters' fingerprint (``hesa.parameters_fingerprint``),
-the twin code's digest, the preset and the objective; a table without a path of its own
-goes to ``data_dir('sweeps', '<fingerprint>.parquet')``.  The command line
-(``hesa sweep``) is ``hesa_twin_pkg.sweep_cli``, outside the core.
+the twin code's digest, the preset and the objective; ``default_output`` names where a
+sweep is kept when no path is given (``data_dir('sweeps', '<fingerprint>.parquet')``).  The
+command line (``hesa sweep``) is ``hesa_twin_pkg.sweep_cli``, outside the core.
 """
 
 from pathlib import Path
