@@ -126,7 +126,7 @@ class Player:
         """Publish the bag (every pass when looping); return the per-topic counts.
 
         ``start_delay_s`` (in [0, MAX_WAIT_S]) is waited first: NaN had scheduled every
-        message at NaN and the replay ended at once, publishing nothing.
+        message at NaN, so nothing was published and the replay spun until stopped.
         """
         start = time.monotonic() + check_wait(start_delay_s, 'the start delay')
         schedule = Schedule(self.bag_start_ns, self.bag_end_ns, self.rate, start)

@@ -18,7 +18,7 @@ class ScheduleError(ValueError):
 #: Fastest replay rate (bag seconds per wall second).
 MAX_RATE = 1000.0
 #: Fastest /clock publishing rate [Hz of wall time]: at 1e9 Hz the ticks starved the
-#: messages (2 of a bag's 18,105 samples went out in 18 s).
+#: messages (2 of a bag's 28,001 samples went out in 18.8 s).
 MAX_CLOCK_HZ = 1000.0
 #: Longest wait [s] before a replay starts or for its subscribers.
 MAX_WAIT_S = 3600.0
