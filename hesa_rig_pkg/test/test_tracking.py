@@ -74,6 +74,22 @@ def test_preroll_starts_in_the_periodic_state(rig):
     assert abs(from_rest[0].metrics['peak_force_error']) > 0.03
 
 
+def test_a_sample_that_is_not_a_measurement_is_refused_naming_it(rig):
+    params, row, *_ = rig
+    twin = TrackingTwin(params, row, RATE)
+    twin.push([0.0, 0.001], [0, 0], [0, 0], [0, 0], [0, 0])
+    for k, channel in enumerate(('displacement', 'force', 'voltage', 'current')):
+        values = [[0.0, 0.0] for _ in range(4)]
+        values[k][1] = float('nan') if k % 2 else float('inf')
+        with pytest.raises(TrackingError, match='the %s of the sample at t = 0.003' % channel):
+            twin.push([0.002, 0.003], *values)
+    with pytest.raises(TrackingError, match='the time of the sample'):
+        twin.push([float('nan')], [0], [0], [0], [0])
+    assert twin.received == 2     # nothing of a refused batch was kept
+    twin.push([0.002, 0.003], [0, 0], [0, 0], [0, 0], [0, 0])
+    assert twin.received == 4
+
+
 def test_time_must_increase(rig):
     params, row, *_ = rig
     twin = TrackingTwin(params, row, RATE)

@@ -146,6 +146,13 @@ class TrackingTwin:
         if n == 0:
             return
         t = arrays[0]
+        for name, a in zip(('time', 'displacement', 'force', 'voltage', 'current'), arrays):
+            # a DAQ dropout sent as NaN: refused here, naming it, as the offline validation
+            # does (it had reached the twin's integrator as "t and z must be finite")
+            if not np.all(np.isfinite(a)):
+                k = int(np.argmax(~np.isfinite(a)))
+                raise TrackingError('the %s of the sample at t = %r s is %r: not a measurement'
+                                    % (name, float(t[k]), float(a[k])))
         last = self._cols['t'][-1] if self._cols['t'].size else -math.inf
         if t[0] <= last or np.any(np.diff(t) <= 0):
             raise TrackingError('sample times must increase (got %r after %r)' % (t[0], last))
