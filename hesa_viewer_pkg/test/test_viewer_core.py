@@ -1,5 +1,6 @@
 """Rerun views: real .rrd recordings written and read back (rerun.chunk.RrdReader, 0.41)."""
 
+from pathlib import Path
 import socket
 import urllib.request
 
@@ -286,3 +287,29 @@ def test_a_reopened_save_path_keeps_the_interrupted_recording_aside(tmp_path):
     assert len(kept) == 1 and save.exists() and not first.part_path.exists()
     assert readback.loop_entities(readback.read_entities(kept[0]), 'rig')
     assert 'interrupted' in ' '.join(second.notes)
+
+
+def test_the_report_regenerates_every_figure_the_page_and_its_recording(tmp_path, params):
+    """``hesa report --quick`` end to end (it died in its k-fold step from 2026-12-12 on)."""
+    import os
+    from hesa_viewer_pkg.core import figures
+    bags = tmp_path / 'bags'
+    bags.mkdir()
+    sample = Path(__file__).resolve().parents[2] / 'bags' / 'prototype_10mm_1hz'
+    os.symlink(sample, bags / sample.name)
+    out = tmp_path / 'report'
+    page = figures.build_report(out, params, quick=True, bags_dir=bags, log=lambda *a: None)
+    assert page == out / 'report.md'
+    assert sorted(p.name for p in out.iterdir()) == [
+        'bags.png', 'convergence.png', 'design_space.png', 'kfold.png', 'loops.png',
+        'power.png', 'report.md', 'report.rrd']
+    text = page.read_text()
+    for figure in ('design_space.png', 'convergence.png', 'loops.png', 'kfold.png', 'bags.png'):
+        assert '![](%s)' % figure in text, figure
+    chosen = text.split('Chosen: the design learned on ')[1].split(',')[0]
+    assert chosen in STUDY_DUTY_CYCLES
+    assert '| prototype_10mm_1hz | ' in text and 'Skipped' not in text
+    ent = readback.read_entities(out / 'report.rrd')
+    assert ent[views.KFOLD_MATRIX + '/chosen']['LineStrips2D:labels'][0] == [
+        'chosen: learned on %s' % chosen]
+    assert ('learned on %s' % chosen) in ent[views.KFOLD_CHOSEN]['TextDocument:text'][0][0]

@@ -65,8 +65,7 @@ def design_space_maps(params, rec, out_dir):
             views.log_design_space(rec, df, d * 1e-3, dm * 1e-6, cycle=name)
         g_ng, g_kt, eta, feas = views.design_space_grid(df, d * 1e-3, dm * 1e-6, name)
         shown = np.where(feas, eta, np.nan)
-        cmap = plt.get_cmap('viridis').copy()
-        cmap.set_bad('lightgrey')
+        cmap = plt.get_cmap('viridis').with_extremes(bad='lightgrey')
         im = ax.imshow(shown, origin='lower', aspect='auto', cmap=cmap,
                        extent=[g_ng[0] - 0.05, g_ng[-1] + 0.05, g_kt[0] - 0.0025,
                                g_kt[-1] + 0.0025])
@@ -177,14 +176,15 @@ def kfold_matrix(evaluator, rec, out_dir, budget):
     names = list(res.cross_test.columns)
     eta = res.cross_test.to_numpy(dtype=float)
     feas = np.zeros_like(eta, dtype=bool)
-    for i, g in enumerate(res.pool['groups']):
-        for t in g['tests']:
-            feas[i, names.index(t['cycle'])] = t['feasible']
-    chosen = [g['group'] for g in res.pool['groups']].index(res.choice['group'])
-    cu = res.choice['design_catalogue_units']
-    text = ('# Chosen design: learned on %s\n\n%s\n\nmean testing eta_r %.4f'
-            % (res.choice['group'], ', '.join('%s %g' % kv for kv in cu.items()),
-               res.choice['testing_mean_eta_r']))
+    for i, g in enumerate(res.groups):
+        for t in g.tests:
+            feas[i, names.index(t.cycle)] = t.feasible
+    choice = res.choice
+    chosen = [g.group for g in res.groups].index(choice.group)
+    cu = choice.design_catalogue_units
+    text = ('# Chosen design: learned on %s\n\n%s\n\nmean testing %s %.4f'
+            % (choice.group, ', '.join('%s %g' % kv for kv in cu.items()), choice.objective,
+               choice.testing_mean))
     views.log_kfold(rec, names, eta, feas, chosen, text)
     fig, ax = plt.subplots(figsize=(7, 6))
     im = ax.imshow(eta, cmap='viridis')
@@ -197,8 +197,7 @@ def kfold_matrix(evaluator, rec, out_dir, budget):
                                lw=2))
     ax.set_xticks(range(len(names)), ['test ' + n for n in names])
     ax.set_yticks(range(len(names)), ['learn ' + n for n in names])
-    ax.set_title('k-fold cross test eta_r (x infeasible; red: chosen, %s)'
-                 % res.choice['group'])
+    ax.set_title('k-fold cross test eta_r (x infeasible; red: chosen, %s)' % choice.group)
     fig.colorbar(im, ax=ax)
     return _save(fig, out_dir, 'kfold.png'), res
 
@@ -302,11 +301,11 @@ def _page(params, f_space, space_rows, f_conv, finals, budget, seeds, f_loops, f
           '| cycle | study design (D mm, D_m cc, n_g, k_t) | study eta_r | this twin on the '
           "study's design (feasible?) | this twin's k-fold optimum (budget %d) | its eta_r | "
           'difference |' % kbudget, '|---|---|---|---|---|---|---|']
-    groups = {g['group']: g for g in kres.pool['groups']}
+    groups = {g.group: g for g in kres.groups}
     for j, (name, v) in enumerate(TABLE_IV.items()):
         g = groups.get(name)
-        own = ', '.join('%g' % u for u in g['design_catalogue_units'].values()) if g else '-'
-        own_eta = g['learning_eta_r'] if g else float('nan')
+        own = ', '.join('%g' % u for u in g.design_catalogue_units.values()) if g else '-'
+        own_eta = g.learning_objective if g else float('nan')   # the run's objective, eta_r
         L.append('| %s | %g, %g, %g, %.2f | %.4f | %.4f (%s) | %s | %.4f | %+.4f |' % (
             name, v[0], v[1], v[2], v[3], v[4], res.eta_r[j, j],
             'yes' if res.feasible[j, j] else 'no', own, own_eta, own_eta - v[4]))
@@ -338,7 +337,7 @@ def _page(params, f_space, space_rows, f_conv, finals, budget, seeds, f_loops, f
     chosen = kres.choice
     L += ['## k-fold cross-test matrix', '', '![](%s)' % f_kfold, '',
           "Chosen: the design learned on %s, mean testing eta_r %.4f (study: C2's design, "
-          '0.5907).' % (chosen['group'], chosen['testing_mean_eta_r']), '']
+          '0.5907).' % (chosen.group, chosen.testing_mean), '']
     L += ['## Sample bags: rig vs twin', '']
     if f_bags is None:
         L.append('Skipped: %s.' % bag_reason)
