@@ -68,8 +68,12 @@ def _stats(x) -> Dict[str, float]:
 
 
 def experiment_a(evaluator, cycle, trials: int, particles: int, iterations: int, seed: int,
-                 progress=None) -> dict:
-    """10 trials of Hi-PSO (study rule), conventional PSO and improved Hi-PSO on one cycle."""
+                 progress=None, cycle_name: str = 'C2') -> dict:
+    """
+    10 trials of Hi-PSO (study rule), conventional PSO and improved Hi-PSO on one cycle.
+
+    ``cycle``: (amplitude [m], frequency [Hz]); ``cycle_name`` is what the report calls it.
+    """
     space = evaluator.space
     budget = particles * (iterations + 1)
     runs: Dict[str, List[dict]] = {'hi-pso-study': [], 'pso': [], 'hi-pso-improved': []}
@@ -104,7 +108,8 @@ def experiment_a(evaluator, cycle, trials: int, particles: int, iterations: int,
             summary[method][label] = _stats([r['design'][label] for r in rs])
     m_hi = summary['hi-pso-study']['eta_r']['mean']
     m_pso = summary['pso']['eta_r']['mean']
-    return {'cycle': [float(c) for c in cycle], 'trials': trials, 'particles': particles,
+    return {'cycle': [float(c) for c in cycle], 'cycle_name': cycle_name,
+            'trials': trials, 'particles': particles,
             'iterations': iterations, 'particle_evaluations': budget, 'runs': runs,
             'summary': summary,
             'mean_difference_pct': 100.0 * (m_hi - m_pso) / m_pso if m_pso else None,
@@ -114,9 +119,11 @@ def experiment_a(evaluator, cycle, trials: int, particles: int, iterations: int,
             'study_mean_difference_pct': STUDY_MEAN_DIFFERENCE_PCT}
 
 
-def print_a(res: dict, out=sys.stdout):
+def print_a(res: dict, out=None):
+    out = sys.stdout if out is None else out  # the stdout of the call, not of the import
     p = lambda *a: print(*a, file=out)  # noqa: E731
-    p(f"\n(a) Hi-PSO vs conventional PSO, {res['trials']} trials on C2, "
+    p(f"\n(a) Hi-PSO vs conventional PSO, {res['trials']} trials on "
+      f"{res.get('cycle_name', 'C2')} ({1e3 * res['cycle'][0]:g} mm, {res['cycle'][1]:g} Hz), "
       f"{res['particles']} particles x {res['iterations'] + 1} swarm evaluations "
       f"({res['particle_evaluations']} particle evaluations; improved Hi-PSO: as many "
       'unique evaluations)')
@@ -135,7 +142,8 @@ def print_a(res: dict, out=sys.stdout):
         p(f'  {method:<16} ' + ' '.join(f"{r['eta_r']:.5f}" for r in rs))
 
 
-def print_b(kres, table, out=sys.stdout):
+def print_b(kres, table, out=None):
+    out = sys.stdout if out is None else out  # the stdout of the call, not of the import
     p = lambda *a: print(*a, file=out)  # noqa: E731
     pool = kres.pool
     p('\n(b) k-fold swarm learning: local optima (this twin) | study Table IV | '
@@ -202,7 +210,8 @@ def experiment_c(kres, table) -> dict:
     return out
 
 
-def print_c(res, table, out=sys.stdout):
+def print_c(res, table, out=None):
+    out = sys.stdout if out is None else out  # the stdout of the call, not of the import
     p = lambda *a: print(*a, file=out)  # noqa: E731
     rob = res['robust']
     p(f"\n(c) k-fold pick vs the exhaustive robust optimum ({rob['n_feasible_on_all']} of "
@@ -286,7 +295,7 @@ def main(argv=None) -> int:
         table = L.table_from_evaluator_cycles(evaluator, cycles, cache_dir=args.cache_dir)
 
     res_a = experiment_a(evaluator, (cyc.amplitude_m, cyc.frequency_hz), args.trials,
-                         args.particles, args.iterations, args.seed)
+                         args.particles, args.iterations, args.seed, cycle_name=args.cycle)
     print_a(res_a)
 
     def progress(group, iteration, n_eval, best):
