@@ -56,11 +56,11 @@ TEST_METRICS = ('eta_r', 'eta_load', 'e_mech_j', 'e_ele_j', 'e_load_j', 'p_mech_
 KFoldProgress = Callable[[str, int, int, float], Optional[bool]]
 
 GLOBAL_CHOICE_RULE = (
-    'Among the six local optima, keep those valid on every cycle and feasible '
-    '(c_pk <= c+) on the most cycles (all six when any is); among them pick the highest '
-    'mean {objective} over its five testing cycles; ties (1e-9) go to the lower standard '
-    'deviation over the testing cycles, then to the lower largest c_pk, then to the '
-    'earlier group.')
+    'Among the local optima (one per cycle: six for the study), keep those valid on every '
+    'cycle and feasible (c_pk <= c+) on the most cycles (on all when any is); among them '
+    'pick the highest mean {objective} over its testing cycles (every cycle but its own); '
+    'ties (1e-9) go to the lower standard deviation over the testing cycles, then to the '
+    'lower largest c_pk, then to the earlier group.')
 
 
 def choice_rule(objective: str = 'eta_r') -> str:
