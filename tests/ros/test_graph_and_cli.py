@@ -113,9 +113,18 @@ def test_cli_optimize_kfold_excite_and_echo(graph, tmp_path):
         list(direct.cross_test.to_numpy().ravel()), rel=1e-12)
     assert answer['result']['cycle_names'][answer['result']['chosen_group']] == \
         direct.choice.group
+    rrd = tmp_path / 'kfold.rrd'
     human = run_cli('kfold', '--cycles', 'C5', 'C6', '--method', 'hi_pso', '--particles', '6',
-                    '--iterations', '3')  # same goal: resumes the finished run
+                    '--iterations', '3', '--rerun', str(rrd))  # same goal: resumes the run
     assert 'chosen global design' in human.stdout and 'k-fold cross test' in human.stdout
+    # --rerun: the same result in a recording (cross-test values, the chosen row)
+    from hesa_viewer_pkg.core import readback, views
+    ent = readback.read_entities(rrd)
+    chosen = direct.choice.group
+    assert ent[views.KFOLD_MATRIX + '/chosen']['LineStrips2D:labels'][0] == [
+        'chosen: learned on %s' % chosen]
+    labels = ent[views.KFOLD_MATRIX + '/values']['Points2D:labels'][0]
+    assert labels[0].split()[0] == '%.3f' % direct.cross_test.to_numpy()[0, 0]
 
     echo = subprocess.Popen(['hesa', 'echo', '/hesa/twin/samples', '--count', '5', '--json',
                              '--timeout', '60'], stdout=subprocess.PIPE,
