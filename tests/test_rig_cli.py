@@ -48,7 +48,16 @@ def test_import_calibrate_validate(csv_files, tmp_path):
     done = run_cli('validate', *bags, '--params', str(out), '--json')
     assert done.returncode == 0, done.stderr
     runs = json.loads(done.stdout)['runs']
-    before = json.loads(run_cli('validate', *bags, '--json').stdout)['runs']
+    # a path that is no bag (a shell glob's README.md) is named and skipped, exit 3; the
+    # bags are still compared (it refused the whole command before 2026-12-25)
+    readme = tmp_path / 'README.md'
+    readme.write_text('not a bag\n')
+    done = run_cli('validate', *bags, str(readme), '--json')
+    assert done.returncode == 3 and 'README.md is not a bag directory' in done.stderr
+    answer = json.loads(done.stdout)
+    assert [r['bag'] for r in answer['refused']] == [str(readme)]
+    before = answer['runs']
+    assert [r['bag'] for r in before] == bags
     for r, b in zip(runs, before):
         for key in ('force_nrmse', 'peak_force_error', 'energy_per_cycle_error',
                     'c_pk_measured', 'c_pk_twin', 'eta_measured', 'eta_twin'):

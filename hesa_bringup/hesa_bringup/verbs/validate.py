@@ -58,14 +58,19 @@ def main(args):
     params, code = load_twin_parameters(args, 'validate')
     if params is None:
         return code
-    try:
-        results = validate_bags(args.bags, params)
-    except (BagError, SignalError, ValidationError) as err:
-        return fail('validate', str(err), EXIT_REFUSED)
+    # bag by bag, as hesa view does: one that cannot be validated (a file a shell glob
+    # brought in, a run without motion) is named and skipped, the others are still compared
+    results, refused = [], []
+    for bag in args.bags:
+        try:
+            results += validate_bags([bag], params)
+        except (BagError, SignalError, ValidationError) as err:
+            fail('validate', str(err), EXIT_REFUSED)
+            refused.append({'bag': bag, 'reason': str(err)})
     if args.json:
-        print(json.dumps({'parameters_fingerprint': params.fingerprint(), 'runs': results},
-                         indent=2))
-        return EXIT_OK
-    for r in results:
-        print('\n'.join(run_lines(r, args.periods)))
-    return EXIT_OK
+        print(json.dumps({'parameters_fingerprint': params.fingerprint(), 'runs': results,
+                          'refused': refused}, indent=2))
+    else:
+        for r in results:
+            print('\n'.join(run_lines(r, args.periods)))
+    return EXIT_REFUSED if refused else EXIT_OK
