@@ -45,22 +45,29 @@ SAMPLES = {
 }
 
 
+def sample_records(config_path=None, names=None):
+    """Return {name: RigRecord} of the sample bags as this code emulates them (in memory)."""
+    config = load_emulator_config(config_path)
+    out = {}
+    for run_id, (name, (command, seed)) in enumerate(_commands().items(), start=1):
+        if names and name not in names:
+            continue
+        out[name] = emulate(config, command, design=PROTOTYPE, seed=seed, run_id=run_id,
+                            start_ns=START_NS, test_name='prototype: %s' % SAMPLES[name])
+    return out
+
+
 def make_sample_bags(output, config_path=None, names=None):
     """Write the sample bags under ``output``; return {name: path}."""
     output = Path(output)
     output.mkdir(parents=True, exist_ok=True)
-    config = load_emulator_config(config_path)
     made = {}
     staging = output / '.samples-staging'
     if staging.exists():
         shutil.rmtree(staging)
     staging.mkdir()
     try:
-        for run_id, (name, (command, seed)) in enumerate(_commands().items(), start=1):
-            if names and name not in names:
-                continue
-            record = emulate(config, command, design=PROTOTYPE, seed=seed, run_id=run_id,
-                             start_ns=START_NS, test_name='prototype: %s' % SAMPLES[name])
+        for name, record in sample_records(config_path, names).items():
             made[name] = write_runs(staging / name, [record])
         for name, path in made.items():
             final = output / name
