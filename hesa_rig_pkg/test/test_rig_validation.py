@@ -117,3 +117,26 @@ def test_a_record_without_motion_or_force_is_refused_not_a_perfect_match():
         record = RigRecord(RunInfo(), t, z, f, still, still)
         with pytest.raises(SignalError, match='the %s channel never changes' % channel):
             validate_record(record, params)
+
+
+def test_a_run_without_a_whole_period_is_compared_from_rest_or_a_fitted_start(rig):
+    """
+    No whole period to start from: the twin starts at rest or from a fitted state.
+
+    A record that begins at rest starts the twin at rest; one that begins in motion gets
+    the twin's state fitted to its first seconds (no test ran either path before).
+    """
+    from hesa_rig_pkg.core.validation import validate_record
+    t = np.arange(0, 1.6, 0.005)
+    dwell = Command.waveform(t, np.where(t < 0.4, 0.0, 0.012 * np.sin(2 * np.pi * (t - 0.4))))
+    at_rest = emulate(rig, dwell, design=PROTOTYPE, seed=8, run_id=2, start_ns=10**18)
+    in_motion = emulate(rig, Command.sine(0.012, 1.0, 1), design=PROTOTYPE, seed=7,
+                        run_id=3, start_ns=10**18).segment(300, 1001)
+    for record, start in ((at_rest, 'rest'), (in_motion, 'fitted')):
+        good = validate_record(record, rig.params)
+        bad = validate_record(record, load_parameters())
+        assert good['periods_detected'] == 0 and good['periods_compared'] == 0
+        assert good['initial_state'] == bad['initial_state'] == start
+        assert good['force_nrmse'] < 0.005 < 0.015 < bad['force_nrmse'], (
+            start, good['force_nrmse'], bad['force_nrmse'])
+        assert abs(good['c_pk_twin'] / good['c_pk_measured'] - 1) < 0.01
