@@ -22,9 +22,17 @@ def test_help_lists_every_command():
 
 def test_sweep_through_the_cli_writes_a_table(tmp_path):
     out = tmp_path / 'sweep.parquet'
+    rrd = tmp_path / 'sweep.rrd'
     done = run_cli('sweep', '--cycles', 'C6', '--stride', '997', '--output', str(out),
-                   '--no-progress', timeout_s=300)
+                   '--no-progress', '--rerun', str(rrd), timeout_s=300)
     assert done.returncode == 0, done.stderr
+    # --rerun: the optimum table and the design-space map in a recording that reads back
+    from hesa_viewer_pkg.core import readback, views
+    ent = readback.read_entities(rrd)
+    optima = ent[views.DESIGN_SPACE + '/optima']['TextDocument:text'][0][0]
+    assert optima.startswith('# Sweep: feasible optimum per cycle') and '| C6 |' in optima
+    assert any(path.startswith(views.DESIGN_MAP) for path in ent)
+    rrd.unlink()
     import pandas as pd
     table = pd.read_parquet(out)
     assert len(table) == len(range(0, 82620, 997))
