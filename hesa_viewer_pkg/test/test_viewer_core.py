@@ -309,6 +309,10 @@ def test_the_report_regenerates_every_figure_the_page_and_its_recording(tmp_path
     chosen = text.split('Chosen: the design learned on ')[1].split(',')[0]
     assert chosen in STUDY_DUTY_CYCLES
     assert '| prototype_10mm_1hz | ' in text and 'Skipped' not in text
+    # the study's designs on this twin: an eta_r with feasibility and c_pk, or why not
+    rows = [line for line in text.splitlines() if line.startswith('| C')][:6]
+    assert len(rows) == 6 and all(' (yes, c_pk ' in r or ' (no, c_pk ' in r or
+                                  '| invalid: ' in r for r in rows), rows
     ent = readback.read_entities(out / 'report.rrd')
     assert ent[views.KFOLD_MATRIX + '/chosen']['LineStrips2D:labels'][0] == [
         'chosen: learned on %s' % chosen]

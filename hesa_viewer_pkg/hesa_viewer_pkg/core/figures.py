@@ -288,6 +288,7 @@ def _page(params, f_space, space_rows, f_conv, finals, budget, seeds, f_loops, f
     from hesa_twin_pkg.core import evaluate
     from hesa_twin_pkg.core.catalogue import STUDY_DUTY_CYCLES
     from hesa_twin_pkg.core.design import design_matrix
+    from hesa_twin_pkg.core.validity import Validity
     L = ["# HESA twin: the study's figures regenerated", '',
          'Made by `hesa report` in %.0f s. The same data are in `report.rrd` '
          '(open with `rerun report.rrd`). Study numbers: spec `hi-pso-and-kfold.md` '
@@ -306,9 +307,14 @@ def _page(params, f_space, space_rows, f_conv, finals, budget, seeds, f_loops, f
         g = groups.get(name)
         own = ', '.join('%g' % u for u in g.design_catalogue_units.values()) if g else '-'
         own_eta = g.learning_objective if g else float('nan')   # the run's objective, eta_r
-        L.append('| %s | %g, %g, %g, %.2f | %.4f | %.4f (%s) | %s | %.4f | %+.4f |' % (
-            name, v[0], v[1], v[2], v[3], v[4], res.eta_r[j, j],
-            'yes' if res.feasible[j, j] else 'no', own, own_eta, own_eta - v[4]))
+        if res.valid[j, j]:
+            on_twin = '%.4f (%s, c_pk %.0f N s/m)' % (
+                res.eta_r[j, j], 'yes' if res.feasible[j, j] else 'no',
+                res.c_pk_ns_per_m[j, j])
+        else:   # why, rather than an eta_r of 0
+            on_twin = 'invalid: %s' % Validity(int(res.reason[j, j])).name
+        L.append('| %s | %g, %g, %g, %.2f | %.4f | %s | %s | %.4f | %+.4f |' % (
+            name, v[0], v[1], v[2], v[3], v[4], on_twin, own, own_eta, own_eta - v[4]))
     L += ['', "Differences: this twin is the spec's model with its own loss constants, not "
           "the study's rig-fitted one, so its efficiencies and optima differ from the study's; "
           'the column "difference" is this twin\'s optimum minus the study\'s eta_r. The '
