@@ -19,11 +19,11 @@ def test_the_committed_sample_bags_are_what_the_emulator_makes_today():
     The emulator's plant is the twin at the as-built constants of bags/README.md, so a change
     of the twin's model changes what the bags should hold. The bags committed on 2026-12-12
     had been made by the twin before that day's loss-model commit (6cdd25f, on a parallel
-    branch, merged later): their force differed by up
-    to 50 N of 1.6 kN, and a calibration on them found a local loss coefficient of 0 and a
-    mechanical efficiency of 0.819 where the emulator's truth is 1.4 and 0.80. When this
-    fails after a change of the twin, regenerate them (``python -m hesa_rig_pkg.core.samples
-    --output bags``) and measure again what the docs quote of them.
+    branch, merged later): their force differed by up to 50 N of 1.6 kN, and a calibration
+    on them found a local loss coefficient of 0 and a mechanical efficiency of 0.819 where
+    the emulator's truth is 1.4 and 0.80. When this fails after a change of the twin,
+    regenerate them (``python -m hesa_rig_pkg.core.samples --output bags``) and measure
+    again what bags/README.md quotes of them.
     """
     fresh = sample_records()
     assert sorted(fresh) == sorted(SAMPLES)
