@@ -167,12 +167,17 @@ def pool_tests_frame(pool: dict) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _run_settings(evaluator, cycles, seed, variant, budget, optimizer_options, loop_samples,
-                  objective='eta_r'):
+def run_settings(evaluator, *, cycles: Optional[Mapping[str, object]] = None, seed: int = 0,
+                 variant: str = 'study', budget: Optional[int] = None,
+                 optimizer_options: Optional[Mapping[str, object]] = None,
+                 loop_samples: int = 200, objective: str = 'eta_r') -> dict:
+    """Return the settings record a :func:`kfold_learning` run with these arguments stores."""
+    cycles = study_cycles() if cycles is None else dict(cycles)
     space = evaluator.space
     params = getattr(evaluator, 'params', None)
     settings = {
-        'seed': int(seed), 'method': 'hi-pso', 'variant': variant, 'objective': objective,
+        'seed': int(seed), 'method': 'hi-pso', 'variant': variant,
+        'objective': check_objective(objective),
         'parameters_fingerprint': None if params is None else params.fingerprint(),
         'budget': None if budget is None else int(budget),
         'optimizer_options': {k: _py(v) for k, v in sorted((optimizer_options or {}).items())},
@@ -188,16 +193,6 @@ def _run_settings(evaluator, cycles, seed, variant, budget, optimizer_options, l
         'twin_code': getattr(evaluator, 'code_fingerprint', lambda: '')(),
     }
     return json.loads(json.dumps(settings, allow_nan=False, default=str))
-
-
-def run_settings(evaluator, *, cycles: Optional[Mapping[str, object]] = None, seed: int = 0,
-                 variant: str = 'study', budget: Optional[int] = None,
-                 optimizer_options: Optional[Mapping[str, object]] = None,
-                 loop_samples: int = 200, objective: str = 'eta_r') -> dict:
-    """Return the settings record a :func:`kfold_learning` run with these arguments stores."""
-    cycles = study_cycles() if cycles is None else dict(cycles)
-    return _run_settings(evaluator, cycles, seed, variant, budget, optimizer_options,
-                         loop_samples, check_objective(objective))
 
 
 def settings_digest(settings: Mapping[str, object]) -> str:
