@@ -38,6 +38,9 @@ NAMESPACE = '/hesa'
 #: Respawn back-off: first delay, cap [s]; deaths within the window that stop the graph.
 RESPAWN_DELAY_S = (1.0, 30.0)
 RESPAWN_LIMIT = (5, 60.0)
+#: When the graph stops itself (a refused start, a node dying too often), the other nodes
+#: first get this long [s] to finish starting, so that each stops in order.
+STARTED_WAIT_S = 15.0
 _PR_SET_PDEATHSIG = 1
 try:  # looked up here, not in the forked child (where only async-signal-safe work is safe)
     _PRCTL = ctypes.CDLL(None, use_errno=True).prctl
@@ -144,6 +147,19 @@ class Graph:
         """Return {name: exit code} of the nodes that have exited."""
         return {n: p.returncode for n, p in self.processes.items() if p.poll() is not None}
 
+    def wait_until_started(self, timeout_s):
+        """
+        Wait until every running node has printed its first line, at most ``timeout_s``.
+
+        A node prints nothing before ``node_common.run_node`` has put its signal handlers in
+        place; a SIGINT before that, while Python still imports its modules, ends it with a
+        KeyboardInterrupt traceback instead of an ordered stop.
+        """
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline and any(
+                p.poll() is None and not p.log_tail for p in self.processes.values()):
+            time.sleep(0.05)
+
     def stop(self):
         """SIGINT every node, wait up to the grace period, then kill what is left."""
         for proc in self.processes.values():
@@ -229,6 +245,8 @@ def run_until_signal(graph, respawn=True):
                 if now >= when and not stop.is_set():
                     del pending[name]
                     graph.start_node(specs[name][0], specs[name][1], name)
+        if refused or failed:   # the graph stops itself, maybe while the others still start
+            graph.wait_until_started(STARTED_WAIT_S)
         codes = graph.stop()
     finally:
         for s, h in old.items():
