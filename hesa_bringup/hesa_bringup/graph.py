@@ -38,8 +38,8 @@ NAMESPACE = '/hesa'
 #: Respawn back-off: first delay, cap [s]; deaths within the window that stop the graph.
 RESPAWN_DELAY_S = (1.0, 30.0)
 RESPAWN_LIMIT = (5, 60.0)
-#: When the graph stops itself (a refused start, a node dying too often), the other nodes
-#: first get this long [s] to finish starting, so that each stops in order.
+#: Before the graph is stopped (Ctrl-C, a refused start, a node dying too often), the nodes
+#: that still start get this long [s] to finish starting, so that each stops in order.
 STARTED_WAIT_S = 15.0
 _PR_SET_PDEATHSIG = 1
 try:  # looked up here, not in the forked child (where only async-signal-safe work is safe)
@@ -147,17 +147,23 @@ class Graph:
         """Return {name: exit code} of the nodes that have exited."""
         return {n: p.returncode for n, p in self.processes.items() if p.poll() is not None}
 
-    def wait_until_started(self, timeout_s):
+    def starting(self):
+        """Return the names of the running nodes that have not printed their first line."""
+        return [n for n, p in self.processes.items() if p.poll() is None and not p.log_tail]
+
+    def wait_until_started(self, timeout_s, abort=None):
         """
         Wait until every running node has printed its first line, at most ``timeout_s``.
 
         A node prints nothing before ``node_common.run_node`` has put its signal handlers in
         place; a SIGINT before that, while Python still imports its modules, ends it with a
-        KeyboardInterrupt traceback instead of an ordered stop.
+        KeyboardInterrupt traceback instead of an ordered stop. ``abort`` (an Event) ends
+        the wait early when set.
         """
         deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline and any(
-                p.poll() is None and not p.log_tail for p in self.processes.values()):
+        while time.monotonic() < deadline and self.starting():
+            if abort is not None and abort.is_set():
+                return
             time.sleep(0.05)
 
     def stop(self):
@@ -200,10 +206,10 @@ def run_until_signal(graph, respawn=True):
     (a value out of its declared range, say) is not respawned: the graph stops at once with
     exit code 3 (cli_common.EXIT_REFUSED).
     """
-    stop = threading.Event()
+    stop, hurry = threading.Event(), threading.Event()
 
     def _handler(signum, frame):
-        stop.set()
+        (hurry if stop.is_set() else stop).set()
 
     old = {s: signal.signal(s, _handler) for s in (signal.SIGINT, signal.SIGTERM)}
     failed = refused = False
@@ -245,8 +251,15 @@ def run_until_signal(graph, respawn=True):
                 if now >= when and not stop.is_set():
                     del pending[name]
                     graph.start_node(specs[name][0], specs[name][1], name)
-        if refused or failed:   # the graph stops itself, maybe while the others still start
-            graph.wait_until_started(STARTED_WAIT_S)
+        # a Ctrl-C in the first seconds, or a graph that stops itself (a refused start), may
+        # come while nodes still import their modules: each gets to finish starting first,
+        # so that it stops in order (a second signal stops them at once)
+        starting = graph.starting()
+        if starting and not (refused or failed):
+            print('hesa launch: %s still starting; each stops once it has started (at most '
+                  '%.0f s; Ctrl-C again to stop at once)' % (', '.join(starting),
+                                                             STARTED_WAIT_S), file=sys.stderr)
+        graph.wait_until_started(STARTED_WAIT_S, abort=hurry)
         codes = graph.stop()
     finally:
         for s, h in old.items():

@@ -141,3 +141,23 @@ def test_a_node_that_refuses_its_parameters_at_start_stops_the_graph_at_once(tmp
     assert 'twin refused its parameters at start' in text
     assert 'respawning' not in text and len(_pids(log, 'twin')) == 1
     assert 'Traceback' not in text
+
+
+def test_a_ctrl_c_while_the_nodes_still_start_stops_each_in_order(tmp_path):
+    """
+    A Ctrl-C right after ``hesa launch`` started the nodes (still importing their modules)
+    lets each finish starting and stop in order: exit 0, no KeyboardInterrupt traceback.
+    """
+    log = tmp_path / 'launch.log'
+    proc = start_process(['hesa', 'launch'], log)
+    try:
+        _wait(lambda: len(re.findall(r'\[launch\] started ', log.read_text())) >= 4, 30)
+        os.kill(proc.pid, signal.SIGINT)     # the launcher alone, as a terminal's Ctrl-C does
+        code = proc.wait(timeout=60)
+    finally:
+        stop_process(proc)
+    text = log.read_text()
+    assert code == 0, text[-3000:]
+    assert 'Traceback' not in text and 'KeyboardInterrupt' not in text, text[-3000:]
+    for name in ('twin', 'optimizer', 'rig', 'recorder'):
+        assert re.search(r'\[%s\] .*shutting down \(SIGINT\)' % name, text), text[-3000:]
