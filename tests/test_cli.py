@@ -214,3 +214,17 @@ def test_demo_refuses_a_bag_it_cannot_validate_and_a_bad_rate_before_the_work(tm
         assert 'Traceback' not in done.stderr and reason in done.stderr, (argv, done.stderr)
         assert 'starting the HESA graph' not in done.stderr, argv
     assert sorted(os.listdir(tmp_path)) == ['at_rest']
+
+
+def test_param_refuses_a_missing_name_or_value_before_asking_a_node():
+    """No graph runs here: each answer comes at once, with its reason, never a traceback."""
+    for args, reason in ((('get', 'twin'), 'give a parameter name'),
+                         (('set', 'twin'), 'give a parameter name'),
+                         (('set', 'twin', 'bore_m'), 'give a value'),
+                         (('get', 'twin', 'bore_m', '3'), 'takes no value'),
+                         (('list', 'twin', 'bore_m'), 'takes no parameter name')):
+        done = run_cli('param', *args, '--wait', '0', timeout_s=60)
+        assert done.returncode == 3 and reason in done.stderr, (args, done.stderr)
+        assert 'Traceback' not in done.stderr
+    done = run_cli('param', '--wait', '-1', 'list', 'twin')
+    assert done.returncode == 2 and '--wait' in done.stderr

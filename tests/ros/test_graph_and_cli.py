@@ -81,6 +81,10 @@ def test_parameters_out_of_range_are_refused_at_run_time_with_a_reason(graph):
     assert refused.returncode == 3 and 'energy_balance_tolerance' in refused.stderr
     refused = run_cli('param', 'set', 'twin', 'energy_balance_tolerance', 'tight')
     assert refused.returncode == 3 and 'refused' in refused.stderr
+    for action in (('get',), ('set', '1.0')):   # an undeclared name (was an IndexError)
+        refused = run_cli('param', action[0], 'twin', 'no_such_parameter', *action[1:])
+        assert refused.returncode == 3, refused.stderr
+        assert "/hesa/twin has no parameter 'no_such_parameter'" in refused.stderr
     accepted = run_cli('param', 'set', 'twin', 'external_resistance_ohm', '25')
     assert accepted.returncode == 0, accepted.stderr
     done = run_cli('evaluate', '--cycle', 'C3', '--json')

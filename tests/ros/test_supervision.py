@@ -144,10 +144,7 @@ def test_a_node_that_refuses_its_parameters_at_start_stops_the_graph_at_once(tmp
 
 
 def test_a_ctrl_c_while_the_nodes_still_start_stops_each_in_order(tmp_path):
-    """
-    A Ctrl-C right after ``hesa launch`` started the nodes (still importing their modules)
-    lets each finish starting and stop in order: exit 0, no KeyboardInterrupt traceback.
-    """
+    """A Ctrl-C while the nodes still import: each starts, then stops; no traceback."""
     log = tmp_path / 'launch.log'
     proc = start_process(['hesa', 'launch'], log)
     try:

@@ -1,5 +1,7 @@
 """hesa param: list, get or set a node's parameters (the rcl_interfaces parameter services)."""
 
+from hesa_twin_pkg.cli_arguments import bounded
+
 from ..cli_common import EXIT_OK, fail
 from ..client import RosClient
 
@@ -11,7 +13,8 @@ def add_arguments(parser):
     parser.add_argument('node', help='twin, optimizer, rig or a full node name')
     parser.add_argument('name', nargs='?', default='', help='parameter name')
     parser.add_argument('value', nargs='?', default=None, help='new value (YAML syntax)')
-    parser.add_argument('--wait', type=float, default=5.0, help='wait for the node [s]')
+    parser.add_argument('--wait', type=bounded(float, 0.0), default=5.0,
+                        help='wait for the node [s]')
 
 
 def parameter_value(text, declared_type=None):
@@ -50,6 +53,15 @@ def main(args):
         SetParameters
     from rclpy.parameter import parameter_value_to_python
     node = args.node if args.node.startswith('/') else '/hesa/' + args.node
+    command = 'param ' + args.action
+    if args.action == 'list' and args.name:
+        return fail(command, 'takes no parameter name (it lists them all)')
+    if args.action != 'list' and not args.name:
+        return fail(command, 'give a parameter name (hesa param list %s lists them)' % args.node)
+    if args.action == 'get' and args.value is not None:
+        return fail(command, 'takes no value (hesa param set sets one)')
+    undeclared = '%s has no parameter %r (hesa param list %s lists them)' % (
+        node, args.name, args.node)
     with RosClient() as ros:
         if args.action == 'list':
             response = ros.call(ListParameters, node + '/list_parameters',
@@ -65,20 +77,24 @@ def main(args):
             response = ros.call(GetParameters, node + '/get_parameters',
                                 GetParameters.Request(names=[args.name]),
                                 discovery_timeout_s=args.wait)
+            if not response.values:     # rclpy answers an undeclared name with no value
+                return fail(command, undeclared)
             print(parameter_value_to_python(response.values[0]))
             return EXIT_OK
         if args.value is None:
-            return fail('param set', 'give a value')
+            return fail(command, 'give a value')
         described = ros.call(DescribeParameters, node + '/describe_parameters',
                              DescribeParameters.Request(names=[args.name]),
                              discovery_timeout_s=args.wait)
-        declared = described.descriptors[0].type if described.descriptors else None
+        if not described.descriptors:   # (rclpy's own reason names no parameter)
+            return fail(command, undeclared)
+        declared = described.descriptors[0].type
         request = SetParameters.Request(parameters=[ParameterMsg(
             name=args.name, value=parameter_value(args.value, declared))])
         response = ros.call(SetParameters, node + '/set_parameters', request,
                             discovery_timeout_s=args.wait)
     result = response.results[0]
     if not result.successful:
-        return fail('param set', 'refused: %s' % result.reason)
+        return fail(command, 'refused: %s' % result.reason)
     print('set %s %s = %s' % (node, args.name, args.value))
     return EXIT_OK
