@@ -95,6 +95,18 @@ def test_corrupt_mcap_gives_a_clear_error(tmp_path):
             list(bag.messages())
 
 
+def test_a_damaged_metadata_file_is_refused_in_one_line(tmp_path):
+    path = write_bag(tmp_path / 'run', n=10)
+    (path / 'metadata.yaml').write_text('rosbag2_bagfile_information: [\n')
+    with pytest.raises(BagError) as refused:
+        with open_bag(path):
+            pass
+    text = str(refused.value)
+    assert '\n' not in text, text     # ruamel's message, wrapped by rosbags, has a caret line
+    assert text.startswith('%s cannot be read: metadata.yaml: not valid YAML: line 2, '
+                           'column 1: ' % path), text
+
+
 KILLED_WRITER = '''
 import sys, time
 from hesa_rig_pkg.core.bags import BagWriter, qos_profile

@@ -95,3 +95,12 @@ def test_waveform_and_5_khz(config):
     rec = emulate(config.replace_rig(sample_rate_hz=5000.0), cmd, seed=1)
     assert len(rec) == 20001 and rec.info.sample_rate_hz == 5000.0
     assert np.max(np.abs(rec.displacement_m)) > 0.005
+
+
+def test_a_config_file_that_is_not_yaml_is_refused_in_one_line(tmp_path):
+    bad = tmp_path / 'rig.yaml'
+    bad.write_text('as_built: {motor_mechanical_efficiency: 0.8\n')
+    with pytest.raises(EmulatorError) as refused:
+        load_emulator_config(bad)
+    text = str(refused.value)
+    assert '\n' not in text and text.startswith('%s: not valid YAML: line 2' % bad), text

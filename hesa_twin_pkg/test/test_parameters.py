@@ -79,6 +79,16 @@ def test_yaml_unit_mismatch_is_rejected(tmp_path):
         load_parameters(text)
 
 
+def test_a_file_that_is_not_yaml_is_refused_in_one_line_naming_where(tmp_path):
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('bore_m: 0.05\nexternal_resistance_ohm: [\n')
+    with pytest.raises(ParameterError) as refused:
+        load_parameters(bad)
+    text = str(refused.value)
+    assert '\n' not in text, text     # PyYAML's own message is four lines with a caret
+    assert text.startswith('%s: not valid YAML: line 3, column 1: ' % bad), text
+
+
 def test_catalogue_learning_space():
     assert len(catalogue.BORES_M) == 6
     assert len(catalogue.MOTOR_DISPLACEMENTS_M3) == 10

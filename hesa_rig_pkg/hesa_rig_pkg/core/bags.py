@@ -209,7 +209,7 @@ class Bag:
         try:
             self._reader.open()
         except Exception as err:  # rosbags raises several types for damaged files
-            raise BagError('%s cannot be read: %s' % (self.path, err)) from err
+            raise BagError('%s cannot be read: %s' % (self.path, _damage_reason(err))) from err
         return self
 
     def __exit__(self, *exc):
@@ -260,6 +260,17 @@ class Bag:
         except Exception as err:
             raise BagError('%s: a %s message on %s cannot be decoded: %s'
                            % (self.path, message.type_name, message.topic, err)) from err
+
+
+def _damage_reason(err):
+    """Return why rosbags could not open a bag, in one line (metadata.yaml named if it is it)."""
+    from hesa_twin_pkg.core.paths import yaml_error_reason
+    seen = err
+    while seen is not None:
+        if getattr(seen, 'problem_mark', None) is not None:
+            return 'metadata.yaml: %s' % yaml_error_reason(seen)
+        seen = seen.__cause__ or seen.__context__
+    return ' '.join(str(err).split())
 
 
 def check_bag(path):

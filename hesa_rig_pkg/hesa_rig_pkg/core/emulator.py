@@ -153,11 +153,14 @@ def load_emulator_config(path=None, **overrides):
     either by name (a twin parameter name or a rig setting).
     """
     from hesa_twin_pkg.core.parameters import load_parameters, ParameterError
+    from hesa_twin_pkg.core.paths import yaml_error_reason
     path = Path(path) if path else default_config_path()
     try:
         data = yaml.safe_load(path.read_text(encoding='utf-8')) or {}
-    except (OSError, yaml.YAMLError) as err:
+    except OSError as err:
         raise EmulatorError('cannot read %s: %s' % (path, err)) from None
+    except yaml.YAMLError as err:
+        raise EmulatorError('%s: %s' % (path, yaml_error_reason(err))) from None
     if not isinstance(data, dict):
         raise EmulatorError('%s: expected a mapping with as_built and rig' % path)
     as_built = dict(data.get('as_built') or {})

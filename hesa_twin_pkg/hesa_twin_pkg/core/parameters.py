@@ -19,7 +19,7 @@ from pathlib import Path
 import yaml
 
 from .errors import ParameterError
-from .paths import atomic_output
+from .paths import atomic_output, yaml_error_reason
 from .rods import rod_diameter_m
 
 DEFAULTS_RESOURCE = 'data/twin_defaults.yaml'
@@ -353,7 +353,7 @@ def _read_values(path):
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as err:
-        raise ParameterError('%s: not valid YAML: %s' % (where, err)) from None
+        raise ParameterError('%s: %s' % (where, yaml_error_reason(err))) from None
     if data is None:
         data = {}
     if not isinstance(data, dict):

@@ -1,5 +1,6 @@
 """
-Where the project keeps user data, and how every file is written: whole or not at all.
+Where the project keeps user data, and how every file is written: whole or not at all (and
+how a YAML file that cannot be parsed is named in one line).
 
 Memory pools, sweeps and recordings go to the data folder, never the working folder.
 
@@ -29,6 +30,26 @@ def data_dir(*parts):
     base = os.environ.get('HESA_DATA_DIR') or os.path.join(
         os.environ.get('XDG_DATA_HOME') or os.path.expanduser('~/.local/share'), 'hesa-twin')
     return Path(base, *parts)
+
+
+def yaml_error_reason(err):
+    """
+    Return a YAML parser's error in one line: where, what, and while doing what.
+
+    PyYAML and ruamel.yaml (rosbags' metadata reader) print a caret under the offending line,
+    over four lines; a refusal on a command line or in a node's log is one line. The marked
+    errors of either library give ``problem``, ``problem_mark`` (0-based line and column)
+    and ``context``; the error is looked for along the chain of causes (rosbags wraps it).
+    """
+    seen = err
+    while seen is not None:
+        mark = getattr(seen, 'problem_mark', None)
+        if getattr(seen, 'problem', None) and mark is not None:
+            context = ' (%s)' % seen.context if getattr(seen, 'context', None) else ''
+            return 'not valid YAML: line %d, column %d: %s%s' % (
+                mark.line + 1, mark.column + 1, seen.problem, context)
+        seen = seen.__cause__ or seen.__context__
+    return ' '.join(str(err).split())
 
 
 def check_output_file(path):
