@@ -222,7 +222,10 @@ def test_param_refuses_a_missing_name_or_value_before_asking_a_node():
                          (('set', 'twin'), 'give a parameter name'),
                          (('set', 'twin', 'bore_m'), 'give a value'),
                          (('get', 'twin', 'bore_m', '3'), 'takes no value'),
-                         (('list', 'twin', 'bore_m'), 'takes no parameter name')):
+                         (('list', 'twin', 'bore_m'), 'takes no parameter name'),
+                         (('set', 'twin', 'bore_m', '[1,'), "'[1,' is not valid YAML: line 1"),
+                         (('set', 'twin', 'bore_m', '{a: 1}'), "'{a: 1}' reads as a dict"),
+                         (('set', 'twin', 'bore_m', 'null'), 'cannot be unset')):
         done = run_cli('param', *args, '--wait', '0', timeout_s=60)
         assert done.returncode == 3 and reason in done.stderr, (args, done.stderr)
         assert 'Traceback' not in done.stderr

@@ -25,12 +25,24 @@ def parameter_value(text, declared_type=None):
     number YAML reads otherwise is sent as a double: ``25`` (an int) and ``1e-3`` (a string
     to YAML 1.1, which wants ``1.0e-3``), which the node would refuse for their type. For one
     declared an integer, a whole number written as a float (``4.0``, ``1e3``) is sent as an
-    integer; ``2.5`` stays a double, and the node refuses it with its reason.
+    integer; ``2.5`` stays a double, and the node refuses it with its reason. Raises
+    ValueError, with the reason, for a text no parameter can take (not YAML, null, a mapping,
+    a date, a list of mixed types).
     """
     import yaml
+    from hesa_twin_pkg.core.paths import yaml_error_reason
     from rcl_interfaces.msg import ParameterType
     from rclpy.parameter import Parameter
-    value = yaml.safe_load(text)
+    try:
+        value = yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        raise ValueError('%r is %s' % (text, yaml_error_reason(err))) from None
+    if value is None:
+        raise ValueError('%r is no value (a declared parameter cannot be unset)' % text)
+    if not _parameter_type_ok(value):
+        raise ValueError('%r reads as a %s; a parameter value is a boolean, an integer, a '
+                         'number, a string, or a list of values of one of these types' % (
+                             text, type(value).__name__))
     if declared_type == ParameterType.PARAMETER_DOUBLE and not isinstance(value, bool):
         if isinstance(value, (int, str)):
             try:
@@ -47,6 +59,14 @@ def parameter_value(text, declared_type=None):
     return Parameter('value', value=value).to_parameter_msg().value
 
 
+def _parameter_type_ok(value):
+    """Return True if rclpy can send ``value`` (a scalar, or a list of scalars of one type)."""
+    scalars = (bool, int, float, str)
+    if isinstance(value, list):
+        return all(isinstance(v, scalars) for v in value) and len({type(v) for v in value}) <= 1
+    return isinstance(value, scalars)
+
+
 def main(args):
     from rcl_interfaces.msg import Parameter as ParameterMsg
     from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters, \
@@ -60,6 +80,11 @@ def main(args):
         return fail(command, 'give a parameter name (hesa param list %s lists them)' % args.node)
     if args.action == 'get' and args.value is not None:
         return fail(command, 'takes no value (hesa param set sets one)')
+    if args.action == 'set' and args.value is not None:
+        try:
+            parameter_value(args.value)   # a value no parameter can take: before any node
+        except ValueError as err:
+            return fail(command, 'refused: %s' % err)
     undeclared = '%s has no parameter %r (hesa param list %s lists them)' % (
         node, args.name, args.node)
     with RosClient() as ros:
@@ -89,8 +114,11 @@ def main(args):
         if not described.descriptors:   # (rclpy's own reason names no parameter)
             return fail(command, undeclared)
         declared = described.descriptors[0].type
-        request = SetParameters.Request(parameters=[ParameterMsg(
-            name=args.name, value=parameter_value(args.value, declared))])
+        try:
+            value = parameter_value(args.value, declared)
+        except ValueError as err:
+            return fail(command, 'refused: %s' % err)
+        request = SetParameters.Request(parameters=[ParameterMsg(name=args.name, value=value)])
         response = ros.call(SetParameters, node + '/set_parameters', request,
                             discovery_timeout_s=args.wait)
     result = response.results[0]
