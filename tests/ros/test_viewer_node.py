@@ -1,6 +1,7 @@
 """The /hesa/viewer bridge over real DDS: a real twin excitation becomes loops in an .rrd."""
 
 import json
+from pathlib import Path
 import time
 
 from hesa_msgs.msg import DutyCycle
@@ -111,3 +112,48 @@ def test_a_value_out_of_range_is_refused_at_start_and_leaves_no_recording(node_p
         assert 'refused at start' in text and name in text, text
         assert 'Traceback' not in text and '.c:' not in text, text
     assert sorted(p.name for p in tmp_path.iterdir() if 'refused' in p.name) == []
+
+
+def _view_until(argv, log_path, ready, sig):
+    """Run ``hesa view ARGV`` until it prints ``ready``, then send ``sig``; its exit code."""
+    from ros_helpers import start_process
+    proc = start_process(['hesa', 'view', *argv], log_path)
+    try:
+        deadline = time.monotonic() + 120.0
+        while ready not in log_path.read_text():
+            assert proc.poll() is None and time.monotonic() < deadline, log_path.read_text()
+            time.sleep(0.2)
+        time.sleep(1.0)
+        proc.send_signal(sig)
+        return proc.wait(timeout=60)
+    finally:
+        stop_process(proc)
+
+
+def test_hesa_view_stopped_by_ctrl_c_or_sigterm_saves_its_whole_recording(tmp_path):
+    """
+    A stop (Ctrl-C, or SIGTERM from a process manager) saves the whole recording.
+
+    Live and from a bag, under its own name: SIGTERM had left a ``.part`` in bag mode, and
+    the bridge's last log line failed on /rosout in live mode (rclpy's handlers shut its
+    context first).
+    """
+    import signal
+    from hesa_twin_pkg.node_common import ROSOUT_ON_DEAD_CONTEXT
+    from hesa_viewer_pkg.core.recording import free_port
+    bag = str(Path(__file__).resolve().parents[2] / 'bags' / 'prototype_10mm_1hz')
+    cases = [('live-int', [], 'viewing the graph', signal.SIGINT),
+             ('live-term', [], 'viewing the graph', signal.SIGTERM),
+             ('bag-term', [bag, '--serve', '--grpc-port', str(free_port()),
+                           '--web-port', str(free_port())], 'serving until Ctrl-C',
+              signal.SIGTERM)]
+    for name, argv, ready, sig in cases:
+        rrd, log = tmp_path / (name + '.rrd'), tmp_path / (name + '.log')
+        code = _view_until(argv + ['--save', str(rrd)], log, ready, sig)
+        text = log.read_text()
+        assert code in (0, 130), (name, text[-2000:])
+        assert 'saved %s' % rrd in text and ROSOUT_ON_DEAD_CONTEXT not in text, text[-2000:]
+        assert 'Traceback' not in text, text[-2000:]
+        assert readback.read_entities(rrd), name   # the whole recording reads back
+    assert sorted(p.name for p in tmp_path.iterdir() if p.suffix != '.log') == [
+        'bag-term.rrd', 'live-int.rrd', 'live-term.rrd']

@@ -1,5 +1,6 @@
 """hesa view: the graph (or bags) in Rerun: --serve (localhost web viewer), --spawn, --save."""
 
+import signal
 import sys
 import time
 
@@ -48,7 +49,26 @@ def _wait(args, rec):
             pass
 
 
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
 def main(args):
+    """
+    Log bags (or the live graph) to the chosen sinks until done or stopped.
+
+    SIGTERM (a process manager's stop, ``timeout``) is taken as Ctrl-C, so ``--save`` still
+    ends with the whole recording under its name, not a ``.part`` file (rclpy's own handler
+    does the same in live mode).
+    """
+    old = signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        return _view(args)
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
+def _view(args):
     from hesa_twin_pkg.core import load_parameters, ParameterError
     from hesa_viewer_pkg.core.recording import open_recording, ViewerError
     params = None
@@ -118,10 +138,23 @@ def _span(points):
 
 
 def _live(args, rec):
+    """
+    Run the bridge until --duration, Ctrl-C or SIGTERM; the node is destroyed first.
+
+    The signals only end the loop (rclpy's own handlers are off): rclpy's shut the context
+    down at once, and the bridge's last log line, written as it is destroyed, then failed
+    on /rosout ("publisher's context is invalid").
+    """
+    import threading
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
     from hesa_viewer_pkg.viewer_node import ViewerNode
-    rclpy.init(args=['hesa_view', '--ros-args', '-p', 'keep_periods:=%d' % args.keep])
+    stop = threading.Event()
+    old = {s: signal.signal(s, lambda signum, frame: stop.set())
+           for s in (signal.SIGINT, signal.SIGTERM)}
+    rclpy.init(args=['hesa_view', '--ros-args', '-p', 'keep_periods:=%d' % args.keep],
+               signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
         node = ViewerNode(recording=rec)
@@ -129,12 +162,14 @@ def _live(args, rec):
         executor.add_node(node)
         end = time.monotonic() + args.duration if args.duration > 0 else None
         print('viewing the graph (Ctrl-C stops)', file=sys.stderr, flush=True)
-        while rclpy.ok() and (end is None or time.monotonic() < end):
+        while not stop.is_set() and rclpy.ok() and (end is None or time.monotonic() < end):
             executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except ExternalShutdownException:
         pass
     finally:
         if node is not None:
             node.destroy_node()    # logs what is buffered, closes the last periods
         rclpy.try_shutdown()
+        for s, handler in old.items():
+            signal.signal(s, handler)
     return EXIT_OK
