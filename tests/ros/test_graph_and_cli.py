@@ -142,3 +142,35 @@ def test_cli_optimize_kfold_excite_and_echo(graph, tmp_path):
     assert len(samples) == 5 and all('force_n' in s for s in samples)
     unknown = run_cli('echo', '/hesa/nothing')
     assert unknown.returncode == 3 and '/hesa/twin/samples' in unknown.stderr
+
+
+def test_sigterm_on_hesa_kfold_cancels_its_job_on_the_node(graph, ros_node, tmp_path):
+    """A client stopped by SIGTERM (``timeout``, a process manager) cancels, as Ctrl-C does."""
+    from hesa_msgs.msg import Progress
+    from hesa_twin_pkg.topics import EVENTS_QOS
+    seen = []
+    ros_node.node.create_subscription(Progress, '/hesa/optimizer/progress',
+                                      seen.append, EVENTS_QOS)
+    log = tmp_path / 'kfold.log'
+    # three groups of 100 particles x 1,000 iterations: about 30 s here when left to finish
+    proc = start_process(['hesa', 'kfold', '--cycles', 'C1', 'C2', 'C3', '--particles', '100',
+                          '--iterations', '1000', '--run-name', 'sigterm', '--no-progress'],
+                         log)
+    try:
+        deadline = time.monotonic() + 60.0
+        while not seen:
+            assert proc.poll() is None and time.monotonic() < deadline, log.read_text()
+            ros_node.spin_once(0.1)
+        started = time.monotonic()
+        proc.send_signal(signal.SIGTERM)
+        code = proc.wait(timeout=60)
+    finally:
+        stop_process(proc)
+    text = log.read_text()
+    assert code == 4, text              # EXIT_CANCELLED: the node answered the cancel
+    assert 'cancel' in text.lower() and 'Traceback' not in text, text
+    assert time.monotonic() - started < 20.0
+    # the node is free again: a job of the same kind runs at once
+    done = run_cli('kfold', '--cycles', 'C1', 'C2', '--particles', '4', '--iterations', '2',
+                   '--run-name', 'after', '--no-progress', timeout_s=120)
+    assert done.returncode == 0, done.stderr

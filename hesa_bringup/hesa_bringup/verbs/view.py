@@ -49,26 +49,13 @@ def _wait(args, rec):
             pass
 
 
-def _interrupt(signum, frame):
-    raise KeyboardInterrupt
-
-
 def main(args):
     """
     Log bags (or the live graph) to the chosen sinks until done or stopped.
 
-    SIGTERM (a process manager's stop, ``timeout``) is taken as Ctrl-C, so ``--save`` still
-    ends with the whole recording under its name, not a ``.part`` file (rclpy's own handler
-    does the same in live mode).
+    A stop (Ctrl-C, or SIGTERM, which ``hesa`` takes as Ctrl-C) still ends ``--save`` with
+    the whole recording under its name, not a ``.part`` file.
     """
-    old = signal.signal(signal.SIGTERM, _interrupt)
-    try:
-        return _view(args)
-    finally:
-        signal.signal(signal.SIGTERM, old)
-
-
-def _view(args):
     from hesa_twin_pkg.core import load_parameters, ParameterError
     from hesa_viewer_pkg.core.recording import open_recording, ViewerError
     params = None
