@@ -82,11 +82,23 @@ def test_calibration_recovers_the_hidden_constants(rig, bags, tmp_path):
 
 
 def test_unidentifiable_parameters_are_reported(bags):
-    # the rod table is not fittable; a parameter the runs' design overrides is not identifiable
-    result = calibrate(bags[:1], ['motor_mechanical_efficiency', 'gear_ratio'],
+    # the motor's and the gearbox's efficiency scale the same torque: only their product shows
+    result = calibrate(bags[:1], ['motor_mechanical_efficiency', 'gearbox_efficiency'],
                        load_parameters(), fit_periods=3)
     assert not result['identifiable']
-    assert any('gear_ratio' in w for w in result['warnings'])
+    assert any('not separately identifiable' in w and 'gearbox_efficiency' in w
+               for w in result['warnings'])
+
+
+def test_a_design_field_every_run_gives_is_refused_before_the_fit(bags):
+    """bore_m comes from each run's design: 'fitting' it ran the fit and changed nothing."""
+    from hesa_rig_pkg.core.calibration import CalibrationError
+    for name in ('bore_m', 'external_resistance_ohm'):
+        with pytest.raises(CalibrationError, match='%s is given by the design of every run'
+                           % name):
+            calibrate(bags[:1], ['local_loss_coefficient', name], load_parameters())
+    # the HPA pre-charge is not in these runs' designs (0): it is fitted from the bags
+    assert 'hpa_precharge_pressure_pa' not in PROTOTYPE
 
 
 def test_truncated_or_corrupt_bag_gives_a_clear_error(bags, tmp_path):

@@ -34,7 +34,7 @@ import time
 
 import numpy as np
 
-from .recording import load_runs
+from .recording import DESIGN_FIELDS, load_runs
 from .signals import VELOCITY_WINDOW_S
 from .validation import design_row_for, periodic_state, prepare, STEADY_TOLERANCE, \
     ValidationError
@@ -136,6 +136,13 @@ def _runs(bags, fit_periods, window_s, steady_tolerance):
     return runs, skipped
 
 
+def _given_by_run(info, name):
+    """Whether a run's own design sets ``name`` (validation.design_row_for: 0 is not set)."""
+    if name == 'external_resistance_ohm' and info.external_resistance_ohm > 0:
+        return True
+    return bool(float(info.design.get(name, 0.0) or 0.0))
+
+
 def _simulate_run(params, run):
     from hesa_twin_pkg.core.model import simulate
     prep = run.prep
@@ -198,6 +205,12 @@ def calibrate(bags, names, params, fit_periods=FIT_PERIODS, window_s=VELOCITY_WI
                                    % (n, x, lo, hi))
     scale = np.where(start != 0, np.abs(start), [max(hi, 1e-12) for lo, hi in bounds])
     runs, skipped = _runs(bags, fit_periods, window_s, steady_tolerance)
+    for name in names:
+        if name in DESIGN_FIELDS and all(_given_by_run(run.prep.record.info, name)
+                                         for run in runs):
+            raise CalibrationError(
+                '%s is given by the design of every run (/hesa/rig/run), so no fit can change '
+                'it; it is fitted only from runs that leave it 0 (not recorded)' % name)
     started = time.monotonic()
     count = [0]
 
