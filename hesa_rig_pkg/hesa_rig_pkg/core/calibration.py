@@ -52,7 +52,8 @@ BOUNDS = {
     'fluid_kinematic_viscosity_m2_per_s': (1e-7, 1e-3),
     'pipe_roughness_m': (0.0, 1e-3),
 }
-#: Fields that are numerical settings or tables, never fitted.
+#: Fields that are numerical settings, tables or design limits (c+, rated pressure), never
+#: fitted.
 NOT_FITTABLE = ('rod_table_bores_m', 'rod_table_diameters_m', 'local_loss_count',
                 'check_valves_in_series', 'steady_state_tolerance', 'max_steady_state_periods',
                 'min_steps_per_period', 'max_step_s', 'max_step_stiffness',
@@ -78,8 +79,8 @@ def parameter_bounds(params, name):
                                'TwinParameters, e.g. %s)' % (name, ', '.join(sorted(BOUNDS))))
     value = getattr(params, name)
     if name in NOT_FITTABLE or not isinstance(value, float):
-        raise CalibrationError('%s is a table, a count or a numerical setting: it is not '
-                               'fitted' % name)
+        raise CalibrationError('%s is a table, a count, a numerical setting or a design '
+                               'limit: it is not fitted' % name)
     low, high = BOUNDS.get(name, (None, None))
     if name in ('hpa_precharge_pressure_pa', 'lpa_precharge_pressure_pa'):
         high = params.initial_pressure_pa
