@@ -264,13 +264,9 @@ class Bag:
 
 def _damage_reason(err):
     """Return why rosbags could not open a bag, in one line (metadata.yaml named if it is it)."""
-    from hesa_twin_pkg.core.paths import yaml_error_reason
-    seen = err
-    while seen is not None:
-        if getattr(seen, 'problem_mark', None) is not None:
-            return 'metadata.yaml: %s' % yaml_error_reason(seen)
-        seen = seen.__cause__ or seen.__context__
-    return ' '.join(str(err).split())
+    from hesa_twin_pkg.core.paths import marked_yaml_error, yaml_error_reason
+    reason = yaml_error_reason(err)     # one line, whatever rosbags raised
+    return 'metadata.yaml: ' + reason if marked_yaml_error(err) is not None else reason
 
 
 def check_bag(path):

@@ -1,6 +1,7 @@
 """
-Where the project keeps user data, and how every file is written: whole or not at all (and
-how a YAML file that cannot be parsed is named in one line).
+Where the project keeps user data, and how every file is written: whole or not at all.
+
+A YAML file that cannot be parsed is named here too, in one line (``yaml_error_reason``).
 
 Memory pools, sweeps and recordings go to the data folder, never the working folder.
 
@@ -41,15 +42,23 @@ def yaml_error_reason(err):
     errors of either library give ``problem``, ``problem_mark`` (0-based line and column)
     and ``context``; the error is looked for along the chain of causes (rosbags wraps it).
     """
+    marked = marked_yaml_error(err)
+    if marked is None:
+        return ' '.join(str(err).split())
+    mark = marked.problem_mark
+    context = ' (%s)' % marked.context if getattr(marked, 'context', None) else ''
+    return 'not valid YAML: line %d, column %d: %s%s' % (
+        mark.line + 1, mark.column + 1, marked.problem, context)
+
+
+def marked_yaml_error(err):
+    """Return the YAML parser error with a position in ``err``'s chain of causes, or None."""
     seen = err
     while seen is not None:
-        mark = getattr(seen, 'problem_mark', None)
-        if getattr(seen, 'problem', None) and mark is not None:
-            context = ' (%s)' % seen.context if getattr(seen, 'context', None) else ''
-            return 'not valid YAML: line %d, column %d: %s%s' % (
-                mark.line + 1, mark.column + 1, seen.problem, context)
+        if getattr(seen, 'problem', None) and getattr(seen, 'problem_mark', None) is not None:
+            return seen
         seen = seen.__cause__ or seen.__context__
-    return ' '.join(str(err).split())
+    return None
 
 
 def check_output_file(path):
