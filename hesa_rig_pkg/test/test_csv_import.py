@@ -164,3 +164,42 @@ def test_rows_whose_stamps_a_ros_header_cannot_hold_are_refused(tmp_path):
     start = last - 49 * 10**6                # the last row at the last stamp
     record, _ = import_csv(tmp_path / 'ok.csv', tmp_path / 'bag', start_ns=start)
     assert load_runs(tmp_path / 'bag')[0].start_ns == start
+
+
+def test_decimal_commas_of_a_european_locale_are_read_as_decimals(tmp_path):
+    """A decimal-comma export ("0,001;10,5") was read as 1 and 105: 2,999 s at 1 Hz."""
+    t, z, f, u, i = rows()
+    semicolons = tmp_path / 'eu.csv'
+    semicolons.write_text(HEADER.replace(',', ';') + ''.join(
+        ('%.4f;%.5f;%.6f;%.4f;%.5f\n' % r).replace('.', ',') for r in zip(t, z, f, u, i)))
+    quoted = tmp_path / 'eu_quoted.csv'    # comma-separated, every value quoted
+    quoted.write_text(HEADER + ''.join(
+        ('"%.4f","%.5f","%.6f","%.4f","%.5f"\n' % r).replace('.', ',')
+        for r in zip(t, z, f, u, i)))
+    for path in (semicolons, quoted):
+        arrays, meta = read_instron_csv(path)
+        assert meta['decimal_separator'] == ','
+        np.testing.assert_allclose(arrays['time'], t, atol=1e-9)
+        np.testing.assert_allclose(arrays['position'], z * 1e-3, atol=1e-8)
+        np.testing.assert_allclose(arrays['load'], f * 1e3, atol=1e-3)
+    arrays, meta = read_instron_csv(plain(tmp_path / 'a.csv'))
+    assert meta['decimal_separator'] == '.'
+
+
+def test_thousands_commas_stay_thousands_and_a_guess_is_refused(tmp_path):
+    path = tmp_path / 'us' / 'us.csv'
+    path.parent.mkdir()
+    path.write_text(HEADER + '0.000,1,"1,234.5",3,4\n0.001,1,"1,300.25",3,4\n'
+                    '0.002,1,"-1,100.0",3,4\n')
+    arrays, meta = read_instron_csv(path)
+    path.unlink()
+    path.parent.rmdir()
+    assert meta['decimal_separator'] == '.'
+    np.testing.assert_allclose(arrays['load'], [1234.5e3, 1300.25e3, -1100.0e3])
+    _broken(tmp_path, HEADER + '0.000,1,"1,234.5",3,4\n"0,001",1,2,3,4\n0.002,1,2,3,4\n',
+            'decimal comma')
+    _broken(tmp_path, HEADER.replace(',', ';') + '1;1;1,234;3;4\n2;1;1,300;3;4\n3;1;1,500;3;4\n',
+            'could be a decimal or a thousands')
+    # decimal commas in a comma-separated file, unquoted: more values than names
+    _broken(tmp_path, HEADER + '0,000,1,2,3,4\n0,001,1,2,3,4\n0,002,1,2,3,4\n',
+            'line 2: 6 values, the header has 5 columns')

@@ -97,8 +97,54 @@ def _find_columns(names, columns):
     return found
 
 
-def _number(cell):
-    text = cell.strip().strip('"').replace(',', '').strip()
+#: A number with thousands separators ("1,234.5", "-12,000"): its first group never starts
+#: with 0. A decimal comma ("0,001", "-12,5", "1.234,5") is anything else with one comma.
+_THOUSANDS = re.compile(r'[+-]?[1-9]\d{0,2}(,\d{3})+(\.\d*)?([eE][+-]?\d+)?')
+_DECIMAL_COMMA = re.compile(r'[+-]?(\d{1,3}(\.\d{3})+|\d*),\d*([eE][+-]?\d+)?')
+
+
+def _cell_text(cell):
+    return cell.strip().strip('"').strip()
+
+
+def decimal_separator(cells):
+    """
+    Return the decimal separator of a file's number cells: '.' or ','.
+
+    Exports made in a decimal-comma locale (Bluehill and WaveMatrix follow Windows' regional
+    settings) write "0,001;10,5"; a comma that can only be a decimal comma ("0,001", "12,5",
+    "1.234,5") makes it ','. One that can only group thousands ("1,234.5") keeps '.'. Cells
+    that fit both ("1,234") follow the others; a file with both kinds, or only ambiguous
+    ones, is refused (ValueError) rather than read one way or the other by a guess.
+    """
+    decimal = thousands = ambiguous = False
+    for cell in cells:
+        text = _cell_text(cell)
+        if ',' not in text:
+            continue
+        as_thousands = _THOUSANDS.fullmatch(text) is not None
+        as_decimal = _DECIMAL_COMMA.fullmatch(text) is not None
+        if as_thousands and as_decimal:
+            ambiguous = True
+        elif as_decimal:
+            decimal = True
+        elif as_thousands:
+            thousands = True
+    if decimal and thousands:
+        raise ValueError('some numbers have a decimal comma ("0,5") and others a thousands '
+                         'comma ("1,234.5")')
+    if ambiguous and not (decimal or thousands):
+        raise ValueError('every comma in its numbers could be a decimal or a thousands '
+                         'separator ("1,234"); write the numbers with a decimal point')
+    return ',' if decimal else '.'
+
+
+def _number(cell, decimal='.'):
+    text = _cell_text(cell)
+    if decimal == ',':
+        text = text.replace('.', '').replace(',', '.') if ',' in text else text
+    else:
+        text = text.replace(',', '')
     return float(text)
 
 
@@ -174,7 +220,7 @@ def read_instron_csv(path, columns=None, invert=()):
                            % (path, header_at + 1, names[i][0], role, unit,
                               ', '.join(sorted(UNITS[role]))))
         factors[role] = factor
-    data = {role: [] for role in ROLES}
+    raw = {role: [] for role in ROLES}
     line_of = []
     width = max(cols.values()) + 1
     for ln in range(first_data, len(lines)):
@@ -182,21 +228,30 @@ def read_instron_csv(path, columns=None, invert=()):
         if not line.strip() or not line.strip(delim + ' "'):
             continue
         cells = next(csv.reader([line], delimiter=delim))
-        if len(cells) < width:
+        if len(cells) < width or any(c.strip() for c in cells[len(names):]):
+            # (more values than names: decimal commas in a comma-separated file, say)
             raise CsvError('%s line %d: %d values, the header has %d columns'
                            % (path, ln + 1, len(cells), len(names)))
         for role in ROLES:
-            i = cols[role]
+            raw[role].append(cells[cols[role]])
+        line_of.append(ln + 1)
+    try:
+        decimal = decimal_separator(c for role in ROLES for c in raw[role])
+    except ValueError as err:
+        raise CsvError('%s: %s' % (path, err)) from None
+    data = {role: [] for role in ROLES}
+    for k, ln in enumerate(line_of):     # row by row: the first bad line is the one named
+        for role in ROLES:
+            i, cell = cols[role], raw[role][k]
             try:
-                value = _number(cells[i])
+                value = _number(cell, decimal)
             except ValueError:
                 raise CsvError('%s line %d, column %r: %r is not a number'
-                               % (path, ln + 1, names[i][0], cells[i])) from None
+                               % (path, ln, names[i][0], cell)) from None
             if not math.isfinite(value):
                 raise CsvError('%s line %d, column %r: %s (NaN or infinite values are not '
-                               'measurements)' % (path, ln + 1, names[i][0], cells[i].strip()))
+                               'measurements)' % (path, ln, names[i][0], cell.strip()))
             data[role].append(value)
-        line_of.append(ln + 1)
     if len(line_of) < 3:
         raise CsvError('%s: %d data rows after the header (line %d): too few to import'
                        % (path, len(line_of), header_at + 1))
@@ -212,7 +267,8 @@ def read_instron_csv(path, columns=None, invert=()):
     preamble = [ln.strip() for ln in lines[:header_at] if ln.strip()]
     meta = {'header_line': header_at + 1, 'preamble': preamble,
             'columns': {role: names[i][0] for role, i in cols.items()},
-            'units': {role: units[role] for role in cols}, 'rows': len(line_of)}
+            'units': {role: units[role] for role in cols}, 'rows': len(line_of),
+            'decimal_separator': decimal}
     return arrays, meta
 
 
