@@ -203,3 +203,17 @@ def test_thousands_commas_stay_thousands_and_a_guess_is_refused(tmp_path):
     # decimal commas in a comma-separated file, unquoted: more values than names
     _broken(tmp_path, HEADER + '0,000,1,2,3,4\n0,001,1,2,3,4\n0,002,1,2,3,4\n',
             'line 2: 6 values, the header has 5 columns')
+
+
+@pytest.mark.parametrize('encoding', ['utf-8', 'utf-8-sig', 'cp1252', 'utf-16'])
+def test_the_micro_sign_of_a_windows_or_unicode_export_is_read(tmp_path, encoding):
+    """A Windows-1252 "Position (µm)" was decoded as U+FFFD: 'unknown unit'."""
+    t, z, f, u, i = rows()
+    header = HEADER.replace('Position (mm)', 'Position (\u00b5m)')
+    body = ''.join('"%.4f","%.3f","%.6f","%.4f","%.5f"\n' % r
+                   for r in zip(t, z * 1e3, f, u, i))
+    path = tmp_path / 'w.csv'
+    path.write_bytes((header + body).encode(encoding))
+    arrays, meta = read_instron_csv(path)
+    np.testing.assert_allclose(arrays['position'], z * 1e-3, atol=1e-8)
+    assert meta['units']['position'] == '\u00b5m'

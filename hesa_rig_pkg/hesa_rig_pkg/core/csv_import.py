@@ -48,7 +48,8 @@ ALIASES = {
 #: Factor to SI of every unit accepted per role.
 UNITS = {
     'time': {'s': 1.0, 'sec': 1.0, 'ms': 1e-3, 'min': 60.0},
-    'position': {'mm': 1e-3, 'm': 1.0, 'um': 1e-6, 'µm': 1e-6, 'cm': 1e-2, 'in': 0.0254},
+    'position': {'mm': 1e-3, 'm': 1.0, 'um': 1e-6, '\u00b5m': 1e-6, '\u03bcm': 1e-6,
+                 'cm': 1e-2, 'in': 0.0254},
     'load': {'n': 1.0, 'kn': 1e3, 'lbf': 4.4482216152605, 'kgf': 9.80665},
     'voltage': {'v': 1.0, 'mv': 1e-3, 'kv': 1e3},
     'current': {'a': 1.0, 'ma': 1e-3},
@@ -58,6 +59,24 @@ SI_UNIT = {'time': 's', 'position': 'm', 'load': 'N', 'voltage': 'V', 'current':
 
 class CsvError(ValueError):
     """A CSV file cannot be imported; the message names the file and the line or column."""
+
+
+def _decode(raw):
+    """
+    Return (text, encoding) of a CSV file's bytes.
+
+    UTF-16 with its byte-order mark (Excel's "Unicode text"), UTF-8 (with or without one),
+    else Windows-1252, in which Windows exports write the micro sign of "Position (µm)"
+    (decoded as UTF-8 it became U+FFFD and the unit was unknown); Latin-1 takes any byte.
+    """
+    if raw.startswith((b'\xff\xfe', b'\xfe\xff')):
+        return raw.decode('utf-16'), 'utf-16'
+    for encoding in ('utf-8-sig', 'cp1252'):
+        try:
+            return raw.decode(encoding), encoding
+        except UnicodeDecodeError:
+            pass
+    return raw.decode('latin-1'), 'latin-1'
 
 
 def _split_unit(text):
@@ -161,7 +180,7 @@ def read_instron_csv(path, columns=None, invert=()):
         raw = path.read_bytes()
     except OSError as err:
         raise CsvError('%s: cannot read: %s' % (path, err)) from None
-    text = raw.decode('utf-8-sig', errors='replace')
+    text, encoding = _decode(raw)
     if not text.strip():
         raise CsvError('%s: the file is empty' % path)
     unknown_roles = sorted(set(columns or {}) - set(ROLES))
@@ -268,7 +287,7 @@ def read_instron_csv(path, columns=None, invert=()):
     meta = {'header_line': header_at + 1, 'preamble': preamble,
             'columns': {role: names[i][0] for role, i in cols.items()},
             'units': {role: units[role] for role in cols}, 'rows': len(line_of),
-            'decimal_separator': decimal}
+            'decimal_separator': decimal, 'encoding': encoding}
     return arrays, meta
 
 
