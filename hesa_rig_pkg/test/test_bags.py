@@ -83,6 +83,16 @@ def test_missing_and_non_bag_paths_are_refused(tmp_path):
     (tmp_path / 'folder').mkdir()
     with pytest.raises(BagError, match='no metadata.yaml'):
         open_bag(tmp_path / 'folder')
+    # what --repair is given: each refusal says what is wrong with the path
+    (tmp_path / 'file.mcap').write_bytes(b'')
+    for path, reason in (('nothing', 'nothing does not exist'),
+                         ('file.mcap', 'is a file, not a bag folder'),
+                         ('folder', 'has no .mcap file to repair')):
+        with pytest.raises(BagError, match=reason):
+            repair_bag(tmp_path / path)
+    complete = write_bag(tmp_path / 'complete', n=10)
+    with pytest.raises(BagError, match='is complete; nothing to repair'):
+        repair_bag(complete)
 
 
 def test_corrupt_mcap_gives_a_clear_error(tmp_path):

@@ -306,6 +306,9 @@ def repair_bag(path):
     from mcap.records import Channel, Message as McapMessage, Schema
     from mcap.stream_reader import StreamReader
     path = Path(path)
+    if not path.is_dir():
+        raise BagError('%s %s' % (path, 'is a file, not a bag folder' if path.exists()
+                                  else 'does not exist'))
     if (path / 'metadata.yaml').exists():
         raise BagError('%s is complete; nothing to repair' % path)
     mcaps = sorted(path.glob('*.mcap'))
