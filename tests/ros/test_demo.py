@@ -36,3 +36,27 @@ def test_demo_runs_kfold_replays_a_bag_validates_and_records(tmp_path):
     assert any(path.startswith('/hesa/kfold/matrix') for path in kfold)
     assert str(save) in out and 'rerun ' in out  # says how to open it
     assert not (tmp_path / 'bag.damaged').exists()
+
+
+def test_demo_refuses_a_bad_save_path_and_names_a_node_that_refuses_its_start(tmp_path):
+    """Both before the k-fold: a folder as --save, a parameter file the twin's rcl refuses."""
+    import time
+    env = dict(os.environ, HESA_DATA_DIR=str(tmp_path / 'data'))
+
+    def demo(*argv):
+        return subprocess.run(['hesa', 'demo', '--no-replay', *argv], capture_output=True,
+                              text=True, env=env, timeout=240, stdin=subprocess.DEVNULL,
+                              check=False)
+    done = demo('--save', str(tmp_path))
+    assert done.returncode == 3 and 'it is a folder' in done.stderr, done.stderr
+    assert 'starting the HESA graph' not in done.stderr    # refused before anything started
+    params = tmp_path / 'refused.yaml'
+    params.write_text('/hesa/twin:\n  ros__parameters:\n    publish_period_s: -1.0\n')
+    started = time.monotonic()
+    done = demo('--params-file', str(params), '--save', str(tmp_path / 'r.rrd'))
+    # was the whole 120 s wait, then "/hesa/twin did not come up", exit 2
+    assert done.returncode == 3, done.stderr[-3000:]
+    assert 'node twin stopped while the graph started' in done.stderr, done.stderr[-3000:]
+    assert 'publish_period_s' in done.stderr and 'Traceback' not in done.stderr
+    assert time.monotonic() - started < 60
+    assert not (tmp_path / 'r-kfold.rrd').exists()      # no k-fold ran

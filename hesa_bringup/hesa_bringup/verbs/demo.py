@@ -20,8 +20,8 @@ import time
 
 from .launch import add_graph_arguments, prepare
 from .validate import run_lines
-from ..cli_common import add_swarm_arguments, bounded, EXIT_NO_ANSWER, EXIT_OK, fail, \
-    OPTIMIZER, TWIN
+from ..cli_common import add_swarm_arguments, bounded, EXIT_NO_ANSWER, EXIT_OK, \
+    EXIT_REFUSED, fail, OPTIMIZER, TWIN
 from ..client import RosClient
 
 HELP = ('the main job end to end: k-fold study, a rig bag replayed into the graph and '
@@ -56,14 +56,35 @@ def add_arguments(parser):
     add_graph_arguments(parser)
 
 
-def _wait_for_twin(timeout_s=120.0):
-    """Wait until /hesa/twin serves (its kernels load first), so jobs optimize its parameters."""
+def _wait_for_twin(graphs, timeout_s=120.0):
+    """
+    Wait until /hesa/twin serves (its kernels load first); None, or (why not, exit status).
+
+    A node of ``graphs`` that exits meanwhile ends the wait at once with its name, how it
+    ended and its last log lines (exit 3 for a parameter file it refused, as ``hesa launch``),
+    instead of the whole timeout and "did not come up".
+    """
     from hesa_msgs.srv import EvaluateDesign
+    from hesa_twin_pkg.node_common import EXIT_REFUSED_AT_START
+    from ..graph import describe_exit, last_log_lines
+    deadline = time.monotonic() + timeout_s
     with RosClient('hesa_demo_wait') as ros:
         client = ros.node.create_client(EvaluateDesign, TWIN + '/evaluate_design')
-        ready = client.wait_for_service(timeout_sec=timeout_s)
-        ros.node.destroy_client(client)
-    return ready
+        try:
+            while not client.wait_for_service(timeout_sec=0.5):
+                for graph in graphs:
+                    for name, code in graph.poll().items():
+                        time.sleep(0.2)     # let the pump read the last lines
+                        return ('node %s stopped while the graph started (%s); its last log '
+                                'lines:\n    %s' % (name, describe_exit(code),
+                                                    last_log_lines(graph.processes[name])),
+                                EXIT_REFUSED if code == EXIT_REFUSED_AT_START else 1)
+                if time.monotonic() > deadline:
+                    return ('/hesa/twin did not come up within %.0f s' % timeout_s,
+                            EXIT_NO_ANSWER)
+        finally:
+            ros.node.destroy_client(client)
+    return None
 
 
 def _kfold(args, rerun_path):
@@ -165,30 +186,41 @@ def main(args):
             return fail('demo', text if str(bag) in text else '%s: %s' % (bag, text))
     save = Path(args.save) if args.save else data_dir('demo', 'demo-%s.rrd' % datetime.now()
                                                       .strftime('%Y%m%d-%H%M%S'))
-    save.parent.mkdir(parents=True, exist_ok=True)
+    if not args.save:
+        save.parent.mkdir(parents=True, exist_ok=True)
+    kfold_rrd = save.with_name(save.stem + '-kfold.rrd')
+    from hesa_viewer_pkg.core.recording import check_save_path, ViewerError
+    try:    # both recordings, before the graph starts (the bridge would refuse it unseen)
+        check_save_path(save)
+        check_save_path(kfold_rrd)
+    except ViewerError as err:
+        return fail('demo', '--save: %s' % err)
     output = sys.stderr if args.verbose else None
     print('starting the HESA graph (twin, optimizer, rig emulator, recorder) and the Rerun '
           'bridge ...', file=sys.stderr)
     viewer = Graph(params_file=args.params_file, output=output,
                    nodes=(('hesa_viewer_pkg', 'viewer_node', 'viewer'),),
                    extra_ros_args=['-p', 'save_path:=%s' % save])
-    kfold_rrd = save.with_name(save.stem + '-kfold.rrd')
-    with Graph(params_file=args.params_file, nodes=GRAPH_NODES, output=output), viewer:
-        if not _wait_for_twin():
-            return fail('demo', '/hesa/twin did not come up within 120 s', EXIT_NO_ANSWER)
+    with Graph(params_file=args.params_file, nodes=GRAPH_NODES, output=output) as graph, \
+            viewer:
+        problem = _wait_for_twin((graph, viewer))
+        if problem:
+            return fail('demo', *problem)
         code = _kfold(args, kfold_rrd)
-        if code != EXIT_OK or args.no_replay:
+        if code != EXIT_OK:
             return code
-        print('\nreplaying %s into the graph at %gx (the tracking twin follows it) ...'
-              % (bag, args.replay_rate), file=sys.stderr)
-        replay_code, periods = _replay_and_track(bag, args.replay_rate)
+        if not args.no_replay:
+            print('\nreplaying %s into the graph at %gx (the tracking twin follows it) ...'
+                  % (bag, args.replay_rate), file=sys.stderr)
+            replay_code, periods = _replay_and_track(bag, args.replay_rate)
     print('graph stopped', file=sys.stderr)
-    if replay_code != 0:
-        return fail('demo', 'hesa replay failed (exit %d)' % replay_code)
-    print()
-    print('\n'.join(tracking_lines(periods)))
-    print()
-    print('\n'.join(validation))
+    if not args.no_replay:
+        if replay_code != 0:
+            return fail('demo', 'hesa replay failed (exit %d)' % replay_code)
+        print()
+        print('\n'.join(tracking_lines(periods)))
+        print()
+        print('\n'.join(validation))
     print()
     print('Rerun recordings: %s (live graph: loops, power, tracking, optimizer) and %s '
           '(k-fold matrix)' % (save, kfold_rrd))
