@@ -140,6 +140,13 @@ def test_cli_optimize_kfold_excite_and_echo(graph, tmp_path):
     assert echo.returncode == 0, err
     samples = [json.loads(line) for line in out.splitlines()]
     assert len(samples) == 5 and all('force_n' in s for s in samples)
+    # without --json: YAML documents ending in '---', as ros2 topic echo (was the Python repr)
+    import yaml
+    shown = run_cli('echo', '/hesa/twin/efficiency', '--count', '1', '--timeout', '30')
+    assert shown.returncode == 0, shown.stderr
+    assert shown.stdout.rstrip().endswith('---')
+    (period,) = [d for d in yaml.safe_load_all(shown.stdout) if d]
+    assert period['duty_cycle']['name'] == 'C6' and 0 < period['evaluation']['eta_r'] < 1, period
     unknown = run_cli('echo', '/hesa/nothing')
     assert unknown.returncode == 3 and '/hesa/twin/samples' in unknown.stderr
 

@@ -3,6 +3,7 @@
 import json
 
 from hesa_twin_pkg.topics import TOPICS
+import yaml
 
 from ..cli_common import bounded, EXIT_NO_ANSWER, EXIT_OK, fail, msg_to_dict
 from ..client import RosClient
@@ -16,7 +17,9 @@ def add_arguments(parser):
                         help='stop after N messages (0: Ctrl-C)')
     parser.add_argument('--timeout', type=bounded(float, 0.0), default=None,
                         help='stop after this many seconds')
-    parser.add_argument('--json', action='store_true', help='one JSON object per line')
+    parser.add_argument('--json', action='store_true',
+                        help='one JSON object per line (default: YAML documents, as ros2 '
+                             'topic echo prints them)')
 
 
 def main(args):
@@ -26,7 +29,10 @@ def main(args):
                     % (args.topic, ', '.join(TOPICS)))
 
     def show(msg):
-        print(json.dumps(msg_to_dict(msg)) if args.json else msg, flush=True)
+        # as ros2 topic echo prints it: each message a YAML document, then '---'
+        data = msg_to_dict(msg)
+        print(json.dumps(data) if args.json else
+              yaml.safe_dump(data, sort_keys=False, width=100) + '---', flush=True)
 
     with RosClient() as ros:
         try:
