@@ -239,7 +239,7 @@ def read_instron_csv(path, columns=None, invert=()):
                            % (path, header_at + 1, names[i][0], role, unit,
                               ', '.join(sorted(UNITS[role]))))
         factors[role] = factor
-    raw = {role: [] for role in ROLES}
+    texts = {role: [] for role in ROLES}     # each channel's cells, converted below
     line_of = []
     width = max(cols.values()) + 1
     for ln in range(first_data, len(lines)):
@@ -252,16 +252,16 @@ def read_instron_csv(path, columns=None, invert=()):
             raise CsvError('%s line %d: %d values, the header has %d columns'
                            % (path, ln + 1, len(cells), len(names)))
         for role in ROLES:
-            raw[role].append(cells[cols[role]])
+            texts[role].append(cells[cols[role]])
         line_of.append(ln + 1)
     try:
-        decimal = decimal_separator(c for role in ROLES for c in raw[role])
+        decimal = decimal_separator(c for role in ROLES for c in texts[role])
     except ValueError as err:
         raise CsvError('%s: %s' % (path, err)) from None
     data = {role: [] for role in ROLES}
     for k, ln in enumerate(line_of):     # row by row: the first bad line is the one named
         for role in ROLES:
-            i, cell = cols[role], raw[role][k]
+            i, cell = cols[role], texts[role][k]
             try:
                 value = _number(cell, decimal)
             except ValueError:
