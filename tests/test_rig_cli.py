@@ -35,6 +35,7 @@ def test_import_calibrate_validate(csv_files, tmp_path):
         done = run_cli('import-csv', str(path), '--output', str(bag), *DESIGN,
                        '--start-time', '1700000000')
         assert done.returncode == 0, done.stderr
+        assert 'decimal point, utf-8-sig' in done.stdout, done.stdout   # as it was read
         bags.append(str(bag))
     out = tmp_path / 'cal.yaml'
     done = run_cli('calibrate', *bags, '--fit', *TRUTH, '--output', str(out), '--json',

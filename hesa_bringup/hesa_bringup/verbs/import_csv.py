@@ -76,14 +76,16 @@ def main(args):
     summary = {'bag': args.output, 'samples': len(record), 'duration_s': record.duration_s,
                'sample_rate_hz': record.info.sample_rate_hz, 'test_name': record.info.test_name,
                'header_line': meta['header_line'], 'columns': meta['columns'],
-               'units': meta['units'], 'inverted': invert}
+               'units': meta['units'], 'inverted': invert,
+               'decimal_separator': meta['decimal_separator'], 'encoding': meta['encoding']}
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
-        print('%s: %d samples, %.3f s at %.1f Hz (header line %d: %s) -> %s'
+        print('%s: %d samples, %.3f s at %.1f Hz (header line %d: %s; decimal %s, %s) -> %s'
               % (args.csv, len(record), record.duration_s, record.info.sample_rate_hz,
                  meta['header_line'], ', '.join('%s=%r [%s]' % (r, meta['columns'][r],
                                                                 meta['units'][r])
-                                                for r in ROLES), args.output),
-              file=sys.stdout)
+                                                for r in ROLES),
+                 'comma' if meta['decimal_separator'] == ',' else 'point', meta['encoding'],
+                 args.output), file=sys.stdout)
     return EXIT_OK
