@@ -14,6 +14,7 @@ it leaves the twin code's digest (and every cached sweep and k-fold pool) as it 
 """
 
 import argparse
+from pathlib import Path
 import sys
 import time
 
@@ -82,6 +83,11 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.output is not None:
         check_output_file(args.output)  # before the sweep, not after it
+        if Path(args.output).suffix.lower() != '.parquet':
+            # the table is Parquet whatever the name: a .csv name held Parquet bytes
+            ap.error('--output %s: the sweep is written as Parquet, so its name ends in '
+                     '.parquet (a CSV from it: pandas.read_parquet(F).to_csv(...))'
+                     % args.output)
     params = load_parameters(args.params, preset=args.preset)
     stride = args.stride
     grid = learning_space_grid()[::stride]

@@ -53,6 +53,11 @@ def test_the_sweep_command_refuses_a_stride_or_top_below_its_range(tmp_path, cap
         assert refused.value.code == 2, argv
         assert argv[0] in capsys.readouterr().err, argv
     assert list(tmp_path.iterdir()) == []
+    # an --output not named .parquet had got Parquet bytes under a .csv name
+    with pytest.raises(SystemExit) as refused:
+        main(['--output', str(tmp_path / 's.csv'), '--stride', '997', '--no-progress'])
+    assert refused.value.code == 2 and 'ends in .parquet' in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_the_twin_code_digest_covers_the_model_and_not_the_command_lines():
