@@ -125,8 +125,13 @@ def _replay_and_track(bag, rate, settle_s=3.0):
         replay = subprocess.Popen(['hesa', 'replay', str(bag), '--rate', '%g' % rate,
                                    '--wait-for-subscribers', '20'],
                                   stdin=subprocess.DEVNULL)
-        while replay.poll() is None:
-            ros.spin_once(0.05)
+        try:
+            while replay.poll() is None:
+                ros.spin_once(0.05)
+        finally:    # a Ctrl-C or SIGTERM of the demo stops its replay too
+            if replay.poll() is None:
+                replay.terminate()
+                replay.wait(timeout=30)
         end = time.monotonic() + settle_s
         while time.monotonic() < end:
             ros.spin_once(0.05)
