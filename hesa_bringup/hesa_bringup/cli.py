@@ -13,6 +13,7 @@ import signal
 import sys
 import threading
 
+from . import interrupts
 from .cli_common import EXIT_BUSY, EXIT_NO_ANSWER, EXIT_REFUSED
 from .client import ClientError, GoalRejected
 from .verbs import verb_modules
@@ -58,34 +59,27 @@ def is_input_error(err):
 
 #: Exit status of a command stopped by SIGTERM (128 + 15, as a shell reports it).
 EXIT_TERMINATED = 128 + signal.SIGTERM
-_terminated = []
-
-
-def _terminate(signum, frame):
-    """SIGTERM (a process manager's stop, ``timeout``) ends a command as Ctrl-C does."""
-    _terminated.append(signum)
-    raise KeyboardInterrupt
 
 
 def main(argv=None):
     """
     Entry point of ``hesa``.
 
-    SIGTERM is taken as Ctrl-C: every verb's Ctrl-C path runs (an optimizer job is cancelled
-    on the node instead of running on without its client, a recording is finished, a graph
-    stopped in order), and the exit status is 143. Verbs that handle the signals themselves
-    (launch, record, replay, view's live bridge) put their own handlers in place meanwhile.
+    SIGTERM is taken as Ctrl-C (:mod:`.interrupts`): every verb's Ctrl-C path runs (an
+    optimizer job is cancelled on the node instead of running on without its client, a
+    recording is finished, a graph stopped in order), and the exit status is 143. Verbs that
+    handle the signals themselves (launch, record, replay, view's live bridge) put their own
+    handlers in place meanwhile.
     """
     argv = sys.argv[1:] if argv is None else list(argv)
     verbs = verb_modules()
-    _terminated.clear()
     if threading.current_thread() is not threading.main_thread():
         return _run(verbs, argv)    # (signal handlers can only be set in the main thread)
-    previous = signal.signal(signal.SIGTERM, _terminate)
+    previous = interrupts.install()
     try:
         return _run(verbs, argv)
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        interrupts.restore(previous)
 
 
 def _run(verbs, argv):
@@ -102,7 +96,7 @@ def _run(verbs, argv):
         print('hesa: %s' % err, file=sys.stderr)
         return EXIT_NO_ANSWER
     except KeyboardInterrupt:
-        return EXIT_TERMINATED if _terminated else 130
+        return EXIT_TERMINATED if signal.SIGTERM in interrupts.received else 130
     except Exception as err:  # noqa: B902  (only the user's input errors, the rest re-raised)
         if not is_input_error(err):
             raise

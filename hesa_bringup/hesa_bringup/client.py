@@ -10,6 +10,8 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
+from .interrupts import deferred
+
 
 #: Time after a server is discovered before the first request (see RosClient._discover).
 DISCOVERY_SETTLE_S = 0.5
@@ -56,7 +58,9 @@ class RosClient:
         self.close()
 
     def spin_once(self, timeout_s):
-        self.executor.spin_once(timeout_sec=timeout_s)
+        """Spin once; a Ctrl-C or SIGTERM meanwhile is raised after it (``interrupts``)."""
+        with deferred():
+            self.executor.spin_once(timeout_sec=timeout_s)
 
     def call(self, srv_type, name, request, timeout_s=10.0, discovery_timeout_s=5.0):
         """
