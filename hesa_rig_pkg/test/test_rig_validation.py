@@ -101,6 +101,13 @@ def test_a_design_field_every_run_gives_is_refused_before_the_fit(bags):
     assert 'hpa_precharge_pressure_pa' not in PROTOTYPE
 
 
+def test_the_same_bag_twice_is_refused_before_the_fit(bags):
+    """Another spelling of its path had counted it as two runs: its weight doubled."""
+    from hesa_rig_pkg.core.calibration import CalibrationError
+    with pytest.raises(CalibrationError, match='is given twice'):
+        calibrate([bags[0], str(bags[0]) + '/'], ['local_loss_coefficient'], load_parameters())
+
+
 def test_truncated_or_corrupt_bag_gives_a_clear_error(bags, tmp_path):
     broken = tmp_path / 'broken'
     shutil.copytree(bags[0], broken)

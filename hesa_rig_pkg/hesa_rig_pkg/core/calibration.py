@@ -30,6 +30,7 @@ either that form or the twin's own YAML form.
 
 from dataclasses import dataclass
 import math
+import os
 import time
 
 import numpy as np
@@ -198,6 +199,13 @@ def calibrate(bags, names, params, fit_periods=FIT_PERIODS, window_s=VELOCITY_WI
     names = list(dict.fromkeys(names))
     if not names:
         raise CalibrationError('name at least one parameter to fit (--fit NAME ...)')
+    seen = {}
+    for bag in bags:    # every run weighs the same: the same bag twice would weigh double
+        key = os.path.realpath(bag)
+        if key in seen:
+            raise CalibrationError('%s is given twice (as %s and %s): each bag once'
+                                   % (key, seen[key], bag))
+        seen[key] = bag
     bounds = [parameter_bounds(params, n) for n in names]
     start = np.array([float(getattr(params, n)) for n in names])
     for n, x, (lo, hi) in zip(names, start, bounds):
