@@ -43,6 +43,17 @@ def parameter_value(text, declared_type=None):
         raise ValueError('%r reads as a %s; a parameter value is a boolean, an integer, a '
                          'number, a string, or a list of values of one of these types' % (
                              text, type(value).__name__))
+    arrays = (ParameterType.PARAMETER_BYTE_ARRAY, ParameterType.PARAMETER_BOOL_ARRAY,
+              ParameterType.PARAMETER_INTEGER_ARRAY, ParameterType.PARAMETER_DOUBLE_ARRAY,
+              ParameterType.PARAMETER_STRING_ARRAY)
+    if value == [] and declared_type in arrays:     # rclpy would type it a byte array
+        from rcl_interfaces.msg import ParameterValue
+        return ParameterValue(type=declared_type)
+    if value == [] and declared_type is not None:
+        raise ValueError('[] is an empty list; the parameter holds one value, not a list')
+    if (declared_type == ParameterType.PARAMETER_DOUBLE_ARRAY and isinstance(value, list)
+            and all(isinstance(v, int) and not isinstance(v, bool) for v in value)):
+        value = [float(v) for v in value]   # [1, 2] to a list of doubles, as 25 to a double
     if declared_type == ParameterType.PARAMETER_DOUBLE and not isinstance(value, bool):
         if isinstance(value, (int, str)):
             try:
