@@ -37,7 +37,7 @@ import numpy as np
 
 from .recording import DESIGN_FIELDS, load_runs
 from .signals import VELOCITY_WINDOW_S
-from .validation import design_row_for, periodic_state, prepare, STEADY_TOLERANCE, \
+from .validation import design_row_for, periodic_state, prepare, run_design, STEADY_TOLERANCE, \
     ValidationError
 
 #: Physical bounds of the commonly fitted parameters (SI).
@@ -138,13 +138,6 @@ def _runs(bags, fit_periods, window_s, steady_tolerance):
     return runs, skipped
 
 
-def _given_by_run(info, name):
-    """Whether a run's own design sets ``name`` (validation.design_row_for: 0 is not set)."""
-    if name == 'external_resistance_ohm' and info.external_resistance_ohm > 0:
-        return True
-    return bool(float(info.design.get(name, 0.0) or 0.0))
-
-
 def _simulate_run(params, run):
     from hesa_twin_pkg.core.model import simulate
     prep = run.prep
@@ -215,7 +208,7 @@ def calibrate(bags, names, params, fit_periods=FIT_PERIODS, window_s=VELOCITY_WI
     scale = np.where(start != 0, np.abs(start), [max(hi, 1e-12) for lo, hi in bounds])
     runs, skipped = _runs(bags, fit_periods, window_s, steady_tolerance)
     for name in names:
-        if name in DESIGN_FIELDS and all(_given_by_run(run.prep.record.info, name)
+        if name in DESIGN_FIELDS and all(run_design(run.prep.record.info)[name]
                                          for run in runs):
             raise CalibrationError(
                 '%s is given by the design of every run (/hesa/rig/run), so no fit can change '

@@ -51,25 +51,34 @@ class ValidationError(ValueError):
     """A run cannot be compared with the twin (no steady period, the twin left validity...)."""
 
 
+def run_design(info):
+    """
+    Return {DESIGN_FIELDS name: SI value} a RunInfo itself sets; 0.0 where it sets none.
+
+    A non-zero ``info.external_resistance_ohm`` is the load of the test (over the Design's).
+    """
+    design = info.design if info is not None else {}
+    given = {name: float(design.get(name, 0.0) or 0.0) for name in DESIGN_FIELDS}
+    if info is not None and info.external_resistance_ohm > 0:
+        given['external_resistance_ohm'] = float(info.external_resistance_ohm)
+    return given
+
+
 def design_row_for(info, params):
     """
-    Return the (8,) SI design row of a RunInfo: its Design, 0 fields from ``params``.
+    Return the (8,) SI design row of a RunInfo: its own values, the others from ``params``.
 
-    R_i at 0 follows k_t by the spec's coupling (``params``' own R_i at its own k_t); a
-    non-zero ``info.external_resistance_ohm`` is the load of the test.
+    R_i at 0 follows k_t by the spec's coupling (``params``' own R_i at its own k_t).
     """
     from hesa_twin_pkg.core.design import coupled_internal_resistance_ohm
-    design = info.design if info is not None else {}
-    row = np.array([float(design.get(name, 0.0) or 0.0) or getattr(params, name)
-                    for name in DESIGN_FIELDS], dtype=float)
-    i_ri, i_kt = DESIGN_FIELDS.index('internal_resistance_ohm'), DESIGN_FIELDS.index(
-        'torque_constant_nm_per_a')
-    if not float(design.get('internal_resistance_ohm', 0.0) or 0.0):
-        kt = row[i_kt]
-        row[i_ri] = (params.internal_resistance_ohm if kt == params.torque_constant_nm_per_a
-                     else coupled_internal_resistance_ohm(kt, params))
-    if info is not None and info.external_resistance_ohm > 0:
-        row[DESIGN_FIELDS.index('external_resistance_ohm')] = info.external_resistance_ohm
+    given = run_design(info)
+    row = np.array([given[name] or getattr(params, name) for name in DESIGN_FIELDS],
+                   dtype=float)
+    if not given['internal_resistance_ohm']:
+        kt = row[DESIGN_FIELDS.index('torque_constant_nm_per_a')]
+        row[DESIGN_FIELDS.index('internal_resistance_ohm')] = (
+            params.internal_resistance_ohm if kt == params.torque_constant_nm_per_a
+            else coupled_internal_resistance_ohm(kt, params))
     return row
 
 
