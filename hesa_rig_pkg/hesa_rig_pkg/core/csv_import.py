@@ -79,9 +79,14 @@ def _decode(raw):
     return raw.decode('latin-1'), 'latin-1'
 
 
+def _cell_text(cell):
+    """Return a cell without its blanks and quotes (csv leaves a quote after a blank)."""
+    return cell.strip().strip('"').strip()
+
+
 def _split_unit(text):
     """Split 'Load(Linear:Load) (kN)' -> ('load', 'kN'); 'Time' -> ('time', None)."""
-    text = text.strip().strip('"').strip()
+    text = _cell_text(text)
     m = re.match(r'^(.*?)\s*[\(\[]\s*([^()\[\]]*?)\s*[\)\]]\s*$', text)
     name, unit = (m.group(1), m.group(2)) if m and m.group(1) else (text, None)
     # WaveMatrix: 'Position(Linear:Position)' -> 'position'
@@ -120,10 +125,6 @@ def _find_columns(names, columns):
 #: with 0. A decimal comma ("0,001", "-12,5", "1.234,5") is anything else with one comma.
 _THOUSANDS = re.compile(r'[+-]?[1-9]\d{0,2}(,\d{3})+(\.\d*)?([eE][+-]?\d+)?')
 _DECIMAL_COMMA = re.compile(r'[+-]?(\d{1,3}(\.\d{3})+|\d*),\d*([eE][+-]?\d+)?')
-
-
-def _cell_text(cell):
-    return cell.strip().strip('"').strip()
 
 
 def decimal_separator(cells):
@@ -220,7 +221,7 @@ def read_instron_csv(path, columns=None, invert=()):
         first_data += 1
     if first_data < len(lines):
         cells = next(csv.reader([lines[first_data]], delimiter=delim))
-        unit_cells = [c.strip().strip('"').strip() for c in cells]
+        unit_cells = [_cell_text(c) for c in cells]
         if unit_cells and all(re.fullmatch(r'[\(\[]?[^\d\-+.]*[\)\]]?', c) for c in unit_cells
                               if c) and any(unit_cells):
             for role, i in cols.items():
