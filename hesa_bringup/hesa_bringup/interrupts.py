@@ -43,6 +43,22 @@ def deferred():
         raise KeyboardInterrupt
 
 
+@contextlib.contextmanager
+def calling(action):
+    """
+    For the block, SIGINT and SIGTERM call ``action()`` and raise nothing; then restore.
+
+    For loops that spin an executor of their own and end themselves at a safe point
+    (``hesa record`` between two spins, the live bridge of ``hesa view``).
+    """
+    previous = {s: signal.signal(s, lambda signum, frame: action())
+                for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        restore(previous)
+
+
 def install():
     """Handle SIGINT and SIGTERM as above (main thread only); return the previous handlers."""
     received.clear()

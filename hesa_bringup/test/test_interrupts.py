@@ -47,3 +47,20 @@ def test_restore_puts_the_previous_handlers_back():
     before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
     interrupts.restore(interrupts.install())
     assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
+
+
+def test_calling_runs_an_action_instead_of_raising_and_restores(installed):
+    before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+    called = []
+    with interrupts.calling(lambda: called.append(True)):
+        os.kill(os.getpid(), signal.SIGTERM)
+        os.kill(os.getpid(), signal.SIGINT)
+        _wait_until(lambda: len(called) == 2)
+    assert called == [True, True]
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
+
+
+def _wait_until(predicate):
+    deadline = time.monotonic() + 5.0
+    while not predicate() and time.monotonic() < deadline:
+        time.sleep(0.01)

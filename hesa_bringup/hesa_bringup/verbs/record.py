@@ -1,6 +1,5 @@
 """hesa record: record the graph's topics into a rosbag2 MCAP bag, or repair a killed one."""
 
-import signal
 import sys
 import time
 
@@ -48,12 +47,11 @@ def _record(args):
     from rclpy.parameter import Parameter
 
     from ..client import RosClient
+    from ..interrupts import calling
     stop = []
     # Ctrl-C and SIGTERM end the loop between two spins: an exception raised inside a write
     # or an rclpy call could leave the bag half-closed
-    old = {s: signal.signal(s, lambda *a: stop.append(True))
-           for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
+    with calling(lambda: stop.append(True)):
         with RosClient('hesa_record') as ros:
             if args.use_sim_time:
                 ros.node.set_parameters([Parameter('use_sim_time', value=True)])
@@ -74,8 +72,5 @@ def _record(args):
                     rec.flush()
                     last_flush = now
             path, counts = rec.destroy()
-    finally:
-        for s, handler in old.items():
-            signal.signal(s, handler)
     print('recorded %s: %s' % (path, ', '.join('%s %d' % kv for kv in counts.items())))
     return EXIT_OK

@@ -1,6 +1,5 @@
 """hesa view: the graph (or bags) in Rerun: --serve (localhost web viewer), --spawn, --save."""
 
-import signal
 import sys
 import time
 
@@ -137,26 +136,25 @@ def _live(args, rec):
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
     from hesa_viewer_pkg.viewer_node import ViewerNode
+    from ..interrupts import calling
     stop = threading.Event()
-    old = {s: signal.signal(s, lambda signum, frame: stop.set())
-           for s in (signal.SIGINT, signal.SIGTERM)}
-    rclpy.init(args=['hesa_view', '--ros-args', '-p', 'keep_periods:=%d' % args.keep],
-               signal_handler_options=SignalHandlerOptions.NO)
-    node = None
-    try:
-        node = ViewerNode(recording=rec)
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        end = time.monotonic() + args.duration if args.duration > 0 else None
-        print('viewing the graph (Ctrl-C stops)', file=sys.stderr, flush=True)
-        while not stop.is_set() and rclpy.ok() and (end is None or time.monotonic() < end):
-            executor.spin_once(timeout_sec=0.1)
-    except ExternalShutdownException:
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()    # logs what is buffered, closes the last periods
-        rclpy.try_shutdown()
-        for s, handler in old.items():
-            signal.signal(s, handler)
+    with calling(stop.set):
+        rclpy.init(args=['hesa_view', '--ros-args', '-p', 'keep_periods:=%d' % args.keep],
+                   signal_handler_options=SignalHandlerOptions.NO)
+        node = None
+        try:
+            node = ViewerNode(recording=rec)
+            executor = SingleThreadedExecutor()
+            executor.add_node(node)
+            end = time.monotonic() + args.duration if args.duration > 0 else None
+            print('viewing the graph (Ctrl-C stops)', file=sys.stderr, flush=True)
+            while not stop.is_set() and rclpy.ok() and (end is None
+                                                        or time.monotonic() < end):
+                executor.spin_once(timeout_sec=0.1)
+        except ExternalShutdownException:
+            pass
+        finally:
+            if node is not None:
+                node.destroy_node()    # logs what is buffered, closes the last periods
+            rclpy.try_shutdown()
     return EXIT_OK
