@@ -51,11 +51,11 @@ def print_report(df, top=5, file=None, objective='eta_r'):
     print('  best mean %s:' % objective, file=file)
     for _, r in best_mean.iterrows():
         print('    %s  mean %.4f  worst %.4f'
-              % (_fmt_design(r), r['mean_eta_r'], r['min_eta_r']), file=file)
+              % (_fmt_design(r), r['mean_' + objective], r['min_' + objective]), file=file)
     print('  best worst-case %s:' % objective, file=file)
     for _, r in best_worst.iterrows():
         print('    %s  mean %.4f  worst %.4f'
-              % (_fmt_design(r), r['mean_eta_r'], r['min_eta_r']), file=file)
+              % (_fmt_design(r), r['mean_' + objective], r['min_' + objective]), file=file)
     counts = df['reason_name'].value_counts()
     print('\nValidity: ' + ', '.join('%s %d' % (k, v) for k, v in counts.items() if v),
           file=file)

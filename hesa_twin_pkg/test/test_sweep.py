@@ -31,6 +31,14 @@ def test_run_sweep_writes_a_pandas_table(params, tmp_path):
     best_mean, best_worst, n_all = robust_designs(df)
     assert n_all > 0 and best_mean['mean_eta_r'].is_monotonic_decreasing
     assert best_worst['min_eta_r'].is_monotonic_decreasing
+    # under eta_load the columns are named, sorted and computed by eta_load, not eta_r
+    load_mean, load_worst, n_load = robust_designs(df, top=3, objective='eta_load')
+    assert n_load == n_all and 'mean_eta_r' not in load_mean.columns
+    feasible_on_all = df.groupby('design_id', observed=True)['feasible'].all()
+    per_design = df[df['design_id'].isin(feasible_on_all[feasible_on_all].index)] \
+        .groupby('design_id', observed=True)['eta_load']
+    assert load_mean['mean_eta_load'].iloc[0] == per_design.mean().max()
+    assert load_worst['min_eta_load'].iloc[0] == per_design.min().max()
 
 
 def test_sweep_command_prints_the_tables(tmp_path, capsys):

@@ -102,9 +102,8 @@ def robust_from_sweep(params, names: Sequence[str],
                       'D_m': float(r['motor_displacement_m3'] * 1e6),
                       'n_g': float(r['gear_ratio']),
                       'k_t': float(r['torque_constant_nm_per_a']),
-                      # the twin's robust_designs names its columns mean_eta_r/min_eta_r
-                      # whatever the objective; here 'mean'/'min' are of ``objective``
-                      'mean': float(r['mean_eta_r']), 'min': float(r['min_eta_r'])}
+                      'mean': float(r['mean_' + objective]),
+                      'min': float(r['min_' + objective])}
         if objective == 'eta_r':
             out[label].update(mean_eta_r=out[label]['mean'], min_eta_r=out[label]['min'])
     return out

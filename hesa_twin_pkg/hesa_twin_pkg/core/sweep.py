@@ -151,15 +151,20 @@ def optimum_table(df, objective='eta_r'):
 
 
 def robust_designs(df, top=5, objective='eta_r'):
-    """Designs feasible on every cycle of ``df``: best mean ``objective`` and best worst case."""
+    """Designs feasible on every cycle of ``df``: best mean ``objective`` and best worst case.
+
+    Returns the two top-``top`` tables (columns ``mean_<objective>``, ``min_<objective>`` and
+    the design) and the count of designs feasible on every cycle.
+    """
     piv = df.pivot_table(index='design_id', columns='cycle', values=objective, observed=True)
     feas = df.pivot_table(index='design_id', columns='cycle', values='feasible',
                           aggfunc='all', observed=True).astype(bool)
     ok = feas.all(axis=1)
     piv = piv[ok]
-    stats = pd.DataFrame({'mean_eta_r': piv.mean(axis=1), 'min_eta_r': piv.min(axis=1)})
+    mean, worst = 'mean_' + objective, 'min_' + objective
+    stats = pd.DataFrame({mean: piv.mean(axis=1), worst: piv.min(axis=1)})
     first = df[df['cycle'] == df['cycle'].cat.categories[0]].set_index('design_id')
     stats = stats.join(first[['bore_m', 'motor_displacement_m3', 'gear_ratio',
                               'torque_constant_nm_per_a']])
-    return (stats.sort_values('mean_eta_r', ascending=False).head(top),
-            stats.sort_values('min_eta_r', ascending=False).head(top), int(ok.sum()))
+    return (stats.sort_values(mean, ascending=False).head(top),
+            stats.sort_values(worst, ascending=False).head(top), int(ok.sum()))
