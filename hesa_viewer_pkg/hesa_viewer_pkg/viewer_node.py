@@ -325,6 +325,10 @@ class ViewerNode(Node):
             self.rows_logged += len(items)
 
     # --- shutdown -------------------------------------------------------------------------
+    def received(self):
+        """How many messages the bridge has taken from the graph, on every topic."""
+        return sum(self.messages.values())
+
     def stats(self):
         """Return the counters: messages in, rows logged, periods, CPU and wall time."""
         wall = time.monotonic() - self.start_wall

@@ -130,17 +130,26 @@ def _view_until(argv, log_path, ready, sig):
         stop_process(proc)
 
 
-def test_hesa_view_stopped_by_ctrl_c_or_sigterm_saves_its_whole_recording(tmp_path):
+def test_hesa_view_stopped_by_ctrl_c_or_sigterm_saves_its_whole_recording(tmp_path, ros_node):
     """
     A stop (Ctrl-C, or SIGTERM from a process manager) saves the whole recording.
 
     Live and from a bag, under its own name: SIGTERM had left a ``.part`` in bag mode, and
     the bridge's last log line failed on /rosout in live mode (rclpy's handlers shut its
-    context first).
+    context first). A live view that heard nothing says so (no graph in its ROS domain): it
+    had saved a recording of the layout alone without a word. The first live case hears a
+    rig's latched RigRun from this test's node; the second runs after that rig is gone.
     """
     import signal
+    from hesa_bringup.verbs.view import NOTHING_RECEIVED
+    from hesa_msgs.msg import RigRun
     from hesa_twin_pkg.node_common import ROSOUT_ON_DEAD_CONTEXT
+    from hesa_twin_pkg.topics import TOPICS
     from hesa_viewer_pkg.core.recording import free_port
+    nothing = NOTHING_RECEIVED.split(' in ')[0]
+    run_topic = TOPICS['/hesa/rig/run']
+    rig = ros_node.node.create_publisher(RigRun, run_topic.name, run_topic.qos)
+    rig.publish(RigRun(run_id=1, rig_id='test_rig'))
     bag = str(Path(__file__).resolve().parents[2] / 'bags' / 'prototype_10mm_1hz')
     cases = [('live-int', [], 'viewing the graph', signal.SIGINT),
              ('live-term', [], 'viewing the graph', signal.SIGTERM),
@@ -155,5 +164,8 @@ def test_hesa_view_stopped_by_ctrl_c_or_sigterm_saves_its_whole_recording(tmp_pa
         assert 'saved %s' % rrd in text and ROSOUT_ON_DEAD_CONTEXT not in text, text[-2000:]
         assert 'Traceback' not in text, text[-2000:]
         assert readback.read_entities(rrd), name   # the whole recording reads back
+        assert (nothing in text) == (name == 'live-term'), (name, text[-2000:])
+        if name == 'live-int':
+            ros_node.node.destroy_publisher(rig)
     assert sorted(p.name for p in tmp_path.iterdir() if p.suffix != '.log') == [
         'bag-term.rrd', 'live-int.rrd', 'live-term.rrd']

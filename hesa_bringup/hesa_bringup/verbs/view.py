@@ -5,6 +5,10 @@ import time
 
 from ..cli_common import bounded, EXIT_OK, EXIT_REFUSED, fail
 
+#: live: the bridge heard no topic of the graph (its recording holds the layout only)
+NOTHING_RECEIVED = ('note: nothing received from the graph in %.1f s: is it running in this '
+                    'ROS domain? (start it with: hesa launch)')
+
 HELP = 'see the graph (or a bag and its twin prediction) in Rerun: --serve, --spawn, --save'
 
 
@@ -155,6 +159,9 @@ def _live(args, rec):
             pass
         finally:
             if node is not None:
+                if node.received() == 0:
+                    print(NOTHING_RECEIVED % (time.monotonic() - node.start_wall),
+                          file=sys.stderr, flush=True)
                 node.destroy_node()    # logs what is buffered, closes the last periods
             rclpy.try_shutdown()
     return EXIT_OK
