@@ -329,6 +329,10 @@ class ViewerNode(Node):
         """How many messages the bridge has taken from the graph, on every topic."""
         return sum(self.messages.values())
 
+    def publishers(self):
+        """How many publishers DDS discovery has found on the bridge's topics (0: no graph)."""
+        return sum(self.count_publishers(topic) for topic in self.messages)
+
     def stats(self):
         """Return the counters: messages in, rows logged, periods, CPU and wall time."""
         wall = time.monotonic() - self.start_wall

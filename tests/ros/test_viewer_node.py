@@ -114,7 +114,7 @@ def test_a_value_out_of_range_is_refused_at_start_and_leaves_no_recording(node_p
     assert sorted(p.name for p in tmp_path.iterdir() if 'refused' in p.name) == []
 
 
-def _view_until(argv, log_path, ready, sig):
+def _view_until(argv, log_path, ready, sig, settle_s=1.0):
     """Run ``hesa view ARGV`` until it prints ``ready``, then send ``sig``; its exit code."""
     from ros_helpers import start_process
     proc = start_process(['hesa', 'view', *argv], log_path)
@@ -123,7 +123,7 @@ def _view_until(argv, log_path, ready, sig):
         while ready not in log_path.read_text():
             assert proc.poll() is None and time.monotonic() < deadline, log_path.read_text()
             time.sleep(0.2)
-        time.sleep(1.0)
+        time.sleep(settle_s)
         proc.send_signal(sig)
         return proc.wait(timeout=60)
     finally:
@@ -136,36 +136,43 @@ def test_hesa_view_stopped_by_ctrl_c_or_sigterm_saves_its_whole_recording(tmp_pa
 
     Live and from a bag, under its own name: SIGTERM had left a ``.part`` in bag mode, and
     the bridge's last log line failed on /rosout in live mode (rclpy's handlers shut its
-    context first). A live view that heard nothing says so (no graph in its ROS domain): it
-    had saved a recording of the layout alone without a word. The first live case hears a
-    rig's latched RigRun from this test's node; the second runs after that rig is gone.
+    context first). A live view that heard nothing says why: it had saved a recording of the
+    layout alone without a word. The first live case hears a rig's latched RigRun from this
+    test's node; the second a graph that publishes nothing (an idle publisher); the third
+    runs when neither is left, as with no graph in the domain.
     """
     import signal
-    from hesa_bringup.verbs.view import NOTHING_RECEIVED
-    from hesa_msgs.msg import RigRun
+    from hesa_bringup.verbs.view import NO_GRAPH, NOTHING_PUBLISHED
+    from hesa_msgs.msg import RigRun, TwinEfficiency
     from hesa_twin_pkg.node_common import ROSOUT_ON_DEAD_CONTEXT
     from hesa_twin_pkg.topics import TOPICS
     from hesa_viewer_pkg.core.recording import free_port
-    nothing = NOTHING_RECEIVED.split(' in ')[0]
-    run_topic = TOPICS['/hesa/rig/run']
-    rig = ros_node.node.create_publisher(RigRun, run_topic.name, run_topic.qos)
-    rig.publish(RigRun(run_id=1, rig_id='test_rig'))
+    notes = {'live-idle': NOTHING_PUBLISHED.split(' in ')[0], 'live-term': NO_GRAPH.split(' (')[0]}
+    run_topic, efficiency = TOPICS['/hesa/rig/run'], TOPICS['/hesa/twin/efficiency']
+    publishers = [ros_node.node.create_publisher(RigRun, run_topic.name, run_topic.qos)]
+    publishers[0].publish(RigRun(run_id=1, rig_id='test_rig'))
     bag = str(Path(__file__).resolve().parents[2] / 'bags' / 'prototype_10mm_1hz')
     cases = [('live-int', [], 'viewing the graph', signal.SIGINT),
+             ('live-idle', [], 'viewing the graph', signal.SIGTERM),
              ('live-term', [], 'viewing the graph', signal.SIGTERM),
              ('bag-term', [bag, '--serve', '--grpc-port', str(free_port()),
                            '--web-port', str(free_port())], 'serving until Ctrl-C',
               signal.SIGTERM)]
     for name, argv, ready, sig in cases:
+        if name != 'live-int' and publishers:  # the rig goes; an idle one comes, then goes
+            ros_node.node.destroy_publisher(publishers.pop())
+            if name == 'live-idle':
+                publishers.append(ros_node.node.create_publisher(
+                    TwinEfficiency, efficiency.name, efficiency.qos))
         rrd, log = tmp_path / (name + '.rrd'), tmp_path / (name + '.log')
-        code = _view_until(argv + ['--save', str(rrd)], log, ready, sig)
+        code = _view_until(argv + ['--save', str(rrd)], log, ready, sig,
+                           settle_s=3.0 if name == 'live-idle' else 1.0)  # it is discovered
         text = log.read_text()
         assert code in (0, 130), (name, text[-2000:])
         assert 'saved %s' % rrd in text and ROSOUT_ON_DEAD_CONTEXT not in text, text[-2000:]
         assert 'Traceback' not in text, text[-2000:]
         assert readback.read_entities(rrd), name   # the whole recording reads back
-        assert (nothing in text) == (name == 'live-term'), (name, text[-2000:])
-        if name == 'live-int':
-            ros_node.node.destroy_publisher(rig)
+        for case, note in notes.items():
+            assert (note in text) == (case == name), (name, case, text[-2000:])
     assert sorted(p.name for p in tmp_path.iterdir() if p.suffix != '.log') == [
-        'bag-term.rrd', 'live-int.rrd', 'live-term.rrd']
+        'bag-term.rrd', 'live-idle.rrd', 'live-int.rrd', 'live-term.rrd']

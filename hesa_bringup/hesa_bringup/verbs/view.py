@@ -5,9 +5,12 @@ import time
 
 from ..cli_common import bounded, EXIT_OK, EXIT_REFUSED, fail
 
-#: live: the bridge heard no topic of the graph (its recording holds the layout only)
-NOTHING_RECEIVED = ('note: nothing received from the graph in %.1f s: is it running in this '
-                    'ROS domain? (start it with: hesa launch)')
+#: live: the bridge found no publisher of the graph's topics (its recording holds the layout)
+NO_GRAPH = ('note: no node of the graph publishes in this ROS domain (none found in %.1f s; '
+            'start the graph with: hesa launch): the recording holds the layout only')
+#: live: the graph is there but published nothing (nothing was run while the bridge ran)
+NOTHING_PUBLISHED = ('note: the graph published nothing in %.1f s (no excitation, rig test, '
+                     'replay or optimizer job ran): the recording holds the layout only')
 
 HELP = 'see the graph (or a bag and its twin prediction) in Rerun: --serve, --spawn, --save'
 
@@ -160,8 +163,9 @@ def _live(args, rec):
         finally:
             if node is not None:
                 if node.received() == 0:
-                    print(NOTHING_RECEIVED % (time.monotonic() - node.start_wall),
-                          file=sys.stderr, flush=True)
+                    note = NOTHING_PUBLISHED if node.publishers() else NO_GRAPH
+                    print(note % (time.monotonic() - node.start_wall), file=sys.stderr,
+                          flush=True)
                 node.destroy_node()    # logs what is buffered, closes the last periods
             rclpy.try_shutdown()
     return EXIT_OK
