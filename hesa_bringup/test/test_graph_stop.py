@@ -25,9 +25,14 @@ SCRIPTS = {
 }
 
 
+GRACE_S = 5.0
+
+
 def _graph():
     """Return a graph of the stand-in processes, started the way Graph starts nodes."""
-    graph = Graph(nodes=(), output=io.StringIO(), grace_s=1.0)
+    # a grace period a loaded machine keeps: 'default' unwinds its KeyboardInterrupt and
+    # exits in well under a second when idle, and had outlived a 1 s grace under load
+    graph = Graph(nodes=(), output=io.StringIO(), grace_s=GRACE_S)
     for name, script in SCRIPTS.items():
         proc = subprocess.Popen([sys.executable, '-c', script], stdout=subprocess.PIPE,
                                 stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
@@ -46,5 +51,5 @@ def test_only_the_nodes_that_did_not_stop_cleanly_are_named_with_how_they_ended(
     named = {line.split()[1]: line for line in lines}
     assert set(named) == {'exit3', 'stubborn'}
     assert 'exit code 3' in named['exit3'] and 'ready' in named['exit3']
-    assert 'killed by SIGKILL after the 1 s grace period' in named['stubborn']
+    assert 'killed by SIGKILL after the %g s grace period' % GRACE_S in named['stubborn']
     assert unclean_stops(graph, codes, skip=('exit3', 'stubborn')) == []
