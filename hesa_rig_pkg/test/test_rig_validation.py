@@ -121,6 +121,30 @@ def test_truncated_or_corrupt_bag_gives_a_clear_error(bags, tmp_path):
         validate_bags([broken], load_parameters())
 
 
+def test_a_bag_without_rig_samples_names_its_topics_and_a_twin_bag_says_how_to_see_it(
+        tmp_path):
+    """
+    A bag of the twin's samples (hesa record of an excitation) is no rig test.
+
+    The refusal says so and how to see its loops, where it had only listed the topics.
+    """
+    from hesa_rig_pkg.core.bags import BagWriter, qos_profile
+    topics = {'twin': ('/hesa/twin/samples', 'hesa_msgs/msg/TwinSample'),
+              'other': ('/hesa/twin/efficiency', 'hesa_msgs/msg/TwinEfficiency')}
+    for name, (topic, type_name) in topics.items():
+        with BagWriter(tmp_path / name) as bag:
+            bag.add_topic(topic, type_name, [qos_profile('reliable', 'volatile', 1000)])
+    with pytest.raises(BagError) as refused:
+        load_runs(tmp_path / 'twin')
+    assert 'has no /hesa/rig/samples topic' in str(refused.value)
+    assert 'recording of the twin' in str(refused.value)
+    assert 'hesa replay %s' % (tmp_path / 'twin') in str(refused.value)
+    with pytest.raises(BagError) as refused:
+        load_runs(tmp_path / 'other')
+    assert 'its topics: /hesa/twin/efficiency' in str(refused.value)
+    assert 'recording of the twin' not in str(refused.value)
+
+
 def test_a_record_without_motion_or_force_is_refused_not_a_perfect_match():
     """Every metric came out 0 (NRMSE 0 %, c_pk 0, exit 0) for a rig at rest."""
     from hesa_rig_pkg.core.recording import RigRecord, RunInfo

@@ -29,6 +29,8 @@ from .signals import SignalError
 
 RUN_TOPIC = '/hesa/rig/run'
 SAMPLES_TOPIC = '/hesa/rig/samples'
+#: the twin's excitation samples: a bag of them is no rig test, but replays into a live view
+TWIN_SAMPLES_TOPIC = '/hesa/twin/samples'
 RUN_TYPE = 'hesa_msgs/msg/RigRun'
 SAMPLE_TYPE = 'hesa_msgs/msg/RigSample'
 #: Offered QoS as in hesa_twin_pkg/topics.py (LATCHED_QOS for the run, SAMPLES_QOS for samples);
@@ -254,8 +256,11 @@ def load_runs(path):
     with open_bag(path) as bag:
         topics = bag.topics
         if SAMPLES_TOPIC not in topics:
-            raise BagError('%s has no %s topic (rig samples); its topics: %s'
-                           % (path, SAMPLES_TOPIC, ', '.join(sorted(topics)) or 'none'))
+            hint = ('; it is a recording of the twin, not of a rig: to see its loops, start '
+                    'hesa view (live, no BAG), then hesa replay %s' % path
+                    if TWIN_SAMPLES_TOPIC in topics else '')
+            raise BagError('%s has no %s topic (rig samples); its topics: %s%s'
+                           % (path, SAMPLES_TOPIC, ', '.join(sorted(topics)) or 'none', hint))
         if topics[SAMPLES_TOPIC].type_name != SAMPLE_TYPE:
             raise BagError('%s: %s has type %s, expected %s' % (
                 path, SAMPLES_TOPIC, topics[SAMPLES_TOPIC].type_name, SAMPLE_TYPE))
