@@ -33,12 +33,21 @@ Run (from the workspace root, ``source scripts/env.sh``):
     python benchmarks/optimizer_benchmark.py --landscapes evaluation --trials 10
     python benchmarks/optimizer_benchmark.py --sweep /tmp/s.parquet --methods recommended
     python benchmarks/optimizer_benchmark.py --merge a.json b.json
+
+With ``--output FILE.json``, every finished run is also appended to ``FILE.json.runs.jsonl``
+at once; a run stopped part way (Ctrl-C, a crash, a reboot) is resumed by the same command,
+which reuses the journal's runs made by the same code (the optimizer core, this script and
+the twin core) on the same landscape columns and runs only the others.  The journal is
+removed once FILE.json is written.
 """
 
 import argparse
 from concurrent.futures import ProcessPoolExecutor
+import fcntl
+import hashlib
 import json
 import math
+import os
 from pathlib import Path
 import sys
 import time
@@ -47,7 +56,7 @@ from hesa_optimizer_pkg.core import landscapes as LS
 from hesa_optimizer_pkg.core import oracle as orc
 from hesa_optimizer_pkg.core import peers
 from hesa_optimizer_pkg.core import pso as P
-from hesa_twin_pkg.core.paths import atomic_output
+from hesa_twin_pkg.core.paths import atomic_output, check_output_file
 import numpy as np
 
 DEFAULT_BUDGETS = (0.25, 0.5, 1.0, 2.0)
@@ -478,6 +487,143 @@ def resolve_landscapes(args):
     return specs
 
 
+#: Seconds between two progress lines of a long run.
+PROGRESS_EVERY_S = 30.0
+
+
+def code_digest():
+    """Digest of what makes a run's record: the optimizer core, this script, the twin core."""
+    from hesa_twin_pkg.core.revision import code_fingerprint
+    h = hashlib.sha256(code_fingerprint().encode())
+    core = Path(P.__file__).resolve().parent
+    for f in sorted(core.glob('*.py')) + [Path(__file__).resolve()]:
+        h.update(f.name.encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def journal_key(tk, column):
+    """Identity of one run: its task and the column's optimum (a changed sweep changes it)."""
+    mth, spec, m, trial, budgets_n = tk
+    return json.dumps([mth, spec, m, trial, budgets_n, column], sort_keys=True, default=str)
+
+
+class Journal:
+    """The finished runs of one ``--output``, a JSON line each, kept until the results are."""
+
+    def __init__(self, output):
+        self.path = Path(str(output) + '.runs.jsonl')
+        self.code = code_digest()
+        self.fh = None
+        # one command per output at a time: a second one would mix its runs into this one's
+        self.lock_path = Path(str(output) + '.runs.lock')
+        self.lock_path.parent.mkdir(parents=True, exist_ok=True)
+        self.lock = open(self.lock_path, 'w')
+        try:
+            fcntl.flock(self.lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            self.lock.close()
+            raise SystemExit('error: another benchmark command is writing %s (its journal %s '
+                             'is locked); wait for it, or give another --output'
+                             % (output, self.path))
+
+    def load(self):
+        """
+        Return the runs of an earlier, unfinished command by this code: {key: records}.
+
+        A line cut short by a crash ends the read.
+        """
+        done = {}
+        if not self.path.exists():
+            return done
+        with open(self.path) as fh:
+            lines = fh.read().split('\n')
+        try:
+            header = json.loads(lines[0])
+        except ValueError:
+            header = {}
+        if header.get('code') != self.code:
+            print('journal %s: runs of other code or an unreadable one; not reused'
+                  % self.path, file=sys.stderr)
+            return done
+        for line in lines[1:]:
+            try:
+                entry = json.loads(line)
+                done[entry['key']] = entry['records']
+            except (ValueError, KeyError, TypeError):
+                break
+        return done
+
+    def start(self, done):
+        """Start the journal afresh with the runs kept from the last one."""
+        tmp = self.path.with_name(self.path.name + '.part')
+        with open(tmp, 'w') as fh:
+            fh.write(json.dumps({'journal': 1, 'code': self.code}) + '\n')
+            for key, records in done.items():
+                fh.write(json.dumps({'key': key, 'records': records}) + '\n')
+        os.replace(tmp, self.path)
+        self.fh = open(self.path, 'a')
+
+    def add(self, key, records):
+        """Append one finished run, on disk before the next one starts."""
+        self.fh.write(json.dumps({'key': key, 'records': records}) + '\n')
+        self.fh.flush()
+        os.fsync(self.fh.fileno())
+
+    def close(self, remove=False):
+        """Close the journal; ``remove``: the results are written, the journal goes too."""
+        if self.fh is not None:
+            self.fh.close()
+            self.fh = None
+        if remove:
+            for path in (self.path, self.lock_path):
+                if path.exists():
+                    path.unlink()
+            self.lock.close()
+
+
+def run_tasks(tasks, keys, jobs, journal=None):
+    """Run the tasks not in the journal, keeping each in it; every task's records, in order."""
+    done = journal.load() if journal is not None else {}
+    done = {k: done[k] for k in keys if k in done}
+    if done:
+        print('resuming: %d of %d runs already in %s' % (len(done), len(tasks), journal.path))
+    if journal is not None:
+        journal.start(done)
+    todo = [(tk, key) for tk, key in zip(tasks, keys) if key not in done]
+    last, t0, n0 = time.monotonic(), time.monotonic(), len(done)
+
+    def finished(key, out):
+        nonlocal last
+        done[key] = out
+        if journal is not None:
+            journal.add(key, out)
+        if time.monotonic() - last >= PROGRESS_EVERY_S:
+            last = time.monotonic()
+            print('  %d / %d runs (%.0f s)' % (len(done), len(tasks), last - t0),
+                  file=sys.stderr, flush=True)
+
+    try:
+        if jobs > 1 and todo:
+            with ProcessPoolExecutor(max_workers=jobs) as pool:
+                results = pool.map(task, [tk for tk, _ in todo], chunksize=2)
+                for (_, key), out in zip(todo, results):
+                    finished(key, out)
+        else:
+            for tk, key in todo:
+                finished(key, task(tk))
+    except BaseException:        # Ctrl-C, or a worker that died (BrokenProcessPool)
+        if journal is not None:
+            print('\nstopped: %d of %d runs kept in %s (%d this time); the same command '
+                  'resumes them' % (len(done), len(tasks), journal.path, len(done) - n0),
+                  file=sys.stderr)
+        raise
+    finally:
+        if journal is not None:
+            journal.close()
+    return [rec for key in keys for rec in done[key]], n0
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--landscapes', default=None,
@@ -521,6 +667,11 @@ def main(argv=None):
                                         'records': records})
         return 0
 
+    if args.output:
+        try:
+            check_output_file(args.output)    # before the runs, not after their minutes
+        except OSError as err:
+            raise SystemExit('error: --output %s: %s' % (args.output, err.strerror))
     methods = list(ALIASES.get(args.methods, args.methods.split(',')))
     for mth in methods:
         if mth not in HI_PSO_METHODS and mth != 'pso' and mth not in peers.PEERS:
@@ -531,7 +682,7 @@ def main(argv=None):
     meta = {'space_size': size, 'budgets': budgets_n, 'trials': args.trials,
             'methods': methods, 'versions': peers.versions(), 'landscapes': {},
             'command': ' '.join(sys.argv)}
-    tasks = []
+    tasks, columns = [], []
     skipped = []
     for spec in specs:
         t0 = time.time()
@@ -573,6 +724,7 @@ def main(argv=None):
                       % (c, design, opt, gap))
             tasks += [(mth, spec, m, t, budgets_n) for mth in methods
                       for t in range(args.trials)]
+            columns += [info['cycles'][c]] * (len(methods) * args.trials)
         meta['landscapes'][spec['name']] = info
     if skipped:
         meta['left_out'] = skipped
@@ -581,16 +733,16 @@ def main(argv=None):
               % ', '.join(skipped), file=sys.stderr)
         return 2
     print('%d runs: %s; budgets %s; %d trials' % (len(tasks), methods, budgets_n, args.trials))
-    records = []
     t0 = time.time()
-    if args.jobs > 1:
-        with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-            for out in pool.map(task, tasks, chunksize=2):
-                records += out
-    else:
-        for tk in tasks:
-            records += task(tk)
+    journal = Journal(args.output) if args.output else None
+    keys = [journal_key(tk, column) for tk, column in zip(tasks, columns)]
+    try:
+        records, resumed = run_tasks(tasks, keys, args.jobs, journal)
+    except KeyboardInterrupt:
+        return 130
     meta['wall_s'] = time.time() - t0
+    if resumed:
+        meta['resumed_runs'] = resumed    # wall_s is then this command's part only
     meta['seconds_per_run'] = {
         mth: float(np.mean([r['seconds'] for r in records
                             if r['method'] == mth and r['budget'] == budgets_n[0]]))
@@ -603,6 +755,7 @@ def main(argv=None):
         write_results(args.output, {'meta': meta, 'summary': rows,
                                     'anytime': anytime_curves(records, methods),
                                     'records': records})
+        journal.close(remove=True)
         print('results written to', args.output)
     return 0
 

@@ -129,3 +129,60 @@ def test_an_exact_hit_allows_rounding_between_designs_of_the_same_physics(bench)
                      [STUDY_DUTY_CYCLES['C2']]).eta_r[0, 0]
     worse, best = sorted([other, high])
     assert best - worse > 1e-9 and not bench.exact_hit(worse, best)
+
+
+def _records(path):
+    """Return a result file's records without their timings (what a rerun reproduces)."""
+    return [{k: v for k, v in r.items() if k != 'seconds'}
+            for r in json.loads(Path(path).read_text())['records']]
+
+
+def test_a_killed_run_resumes_from_its_journal_and_gives_the_same_results(
+        bench, sweep_file, tmp_path, capsys):
+    """
+    A benchmark killed part way had lost every finished run (20 min of the evaluation half).
+
+    Each run is now in ``OUTPUT.runs.jsonl`` as soon as it ends; the same command reuses the
+    ones made by the same code and runs the rest, and the results equal an unbroken run's.
+    A journal of other code is not reused; a second command on the same output is refused.
+    """
+    import subprocess
+    import sys
+    import time
+    path, _ = sweep_file
+    args = ['--sweep', str(path), '--methods', 'recommended', '--trials', '40', '--budgets', '1']
+    whole = tmp_path / 'whole.json'
+    assert bench.main(args + ['--output', str(whole)]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['whole.json']   # no journal left
+    out = tmp_path / 'out.json'
+    journal = Path(str(out) + '.runs.jsonl')
+    proc = subprocess.Popen([sys.executable, str(ROOT / 'benchmarks' / 'optimizer_benchmark.py'),
+                             *args, '--output', str(out)], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 120.0
+        while not (journal.exists() and journal.read_text().count('\n') >= 4):
+            assert proc.poll() is None and time.monotonic() < deadline, 'it ended first'
+            time.sleep(0.01)
+        # while it runs, a second command on the same output is refused, not mixed in
+        with pytest.raises(SystemExit, match='another benchmark command is writing'):
+            bench.main(args + ['--output', str(out)])
+        proc.kill()
+    finally:
+        proc.wait()
+    assert not out.exists()
+    kept = journal.read_text().count('\n') - 1
+    assert 3 <= kept < 40
+    capsys.readouterr()
+    assert bench.main(args + ['--output', str(out)]) == 0
+    assert 'resuming: %d of 40 runs already in %s' % (kept, journal) in capsys.readouterr().out
+    assert json.loads(out.read_text())['meta']['resumed_runs'] == kept
+    assert _records(out) == _records(whole)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['out.json', 'whole.json']
+    # a journal another version of the code wrote: its runs are not taken
+    stale = json.loads(whole.read_text())['records'][0]
+    journal.write_text(json.dumps({'journal': 1, 'code': 'other'}) + '\n' + json.dumps(
+        {'key': 'any', 'records': [dict(stale, regret=1.0)]}) + '\n')
+    assert bench.main(args + ['--output', str(out)]) == 0
+    assert 'runs of other code' in capsys.readouterr().err
+    assert _records(out) == _records(whole)
