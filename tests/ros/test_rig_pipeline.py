@@ -297,7 +297,8 @@ def test_tracking_twin_follows_the_emulator(node_processes, ros_node, tmp_path):
                                                 'all acknowledged')), \
         (tmp_path / 'rig.log').read_text()
     assert len(periods) >= 5, (tmp_path / 'twin.log').read_text()
-    assert stop_process(recorder) == 0, record_log.read_text()
+    # a process manager's stop: the bag is finished and hesa record exits 0, as on Ctrl-C
+    assert stop_process(recorder, sig=signal.SIGTERM) == 0, record_log.read_text()
     assert [p.period_index for p in periods] == list(range(len(periods)))
     assert all(p.run_id == answer.run_id for p in periods)
     for p in periods:

@@ -168,7 +168,7 @@ def test_hesa_view_stopped_by_ctrl_c_or_sigterm_saves_its_whole_recording(tmp_pa
         code = _view_until(argv + ['--save', str(rrd)], log, ready, sig,
                            settle_s=3.0 if name == 'live-idle' else 1.0)  # it is discovered
         text = log.read_text()
-        assert code in (0, 130), (name, text[-2000:])
+        assert code == 0, (name, text[-2000:])    # a clean stop, by either signal
         assert 'saved %s' % rrd in text and ROSOUT_ON_DEAD_CONTEXT not in text, text[-2000:]
         assert 'Traceback' not in text, text[-2000:]
         assert readback.read_entities(rrd), name   # the whole recording reads back
