@@ -56,6 +56,7 @@ from hesa_optimizer_pkg.core import landscapes as LS
 from hesa_optimizer_pkg.core import oracle as orc
 from hesa_optimizer_pkg.core import peers
 from hesa_optimizer_pkg.core import pso as P
+from hesa_twin_pkg.cli_arguments import bounded
 from hesa_twin_pkg.core.paths import atomic_output, check_output_file
 import numpy as np
 
@@ -487,6 +488,19 @@ def resolve_landscapes(args):
     return specs
 
 
+def percent_list(text):
+    """Argparse type: a comma list of percents of the learning space, each in (0, 100]."""
+    try:
+        values = [float(v) for v in text.split(',')]
+    except ValueError:
+        raise argparse.ArgumentTypeError('%r is not a comma list of numbers' % text) from None
+    bad = [v for v in values if not 0 < v <= 100]
+    if bad:
+        raise argparse.ArgumentTypeError('%s: a budget is a percent of the learning space, '
+                                         'in (0, 100]' % ', '.join('%g' % v for v in bad))
+    return values
+
+
 #: Seconds between two progress lines of a long run.
 PROGRESS_EVERY_S = 30.0
 
@@ -638,11 +652,14 @@ def main(argv=None):
     ap.add_argument('--methods', default='fast',
                     help="comma list, or 'all' / 'main' / 'fast' (main without Optuna, the "
                          "default) / 'ablation'")
-    ap.add_argument('--trials', type=int, default=10, help='seeds per landscape column')
+    ap.add_argument('--trials', type=bounded(int, 1), default=10,
+                    help='seeds per landscape column')
     ap.add_argument('--cycles', default=None, help='comma list: only these columns')
-    ap.add_argument('--budgets', default=','.join(str(b) for b in DEFAULT_BUDGETS),
-                    help='percent of the learning space, unique evaluations')
-    ap.add_argument('--jobs', type=int, default=1, help='worker processes')
+    ap.add_argument('--budgets', type=percent_list,
+                    default=','.join(str(b) for b in DEFAULT_BUDGETS),
+                    help='comma list of percents of the learning space (0-100], unique '
+                         'evaluations')
+    ap.add_argument('--jobs', type=bounded(int, 1), default=1, help='worker processes')
     ap.add_argument('--output', default=None,
                     help='machine-readable results (JSON; default: none written)')
     ap.add_argument('--merge', nargs='*', default=None,
@@ -678,15 +695,16 @@ def main(argv=None):
             raise SystemExit('unknown method %r' % mth)
     specs = resolve_landscapes(args)
     size = LS.study_space().size
-    budgets_n = sorted({int(round(float(b) / 100.0 * size)) for b in args.budgets.split(',')})
+    budgets_n = sorted({max(1, int(round(b / 100.0 * size))) for b in args.budgets})
     meta = {'space_size': size, 'budgets': budgets_n, 'trials': args.trials,
             'methods': methods, 'versions': peers.versions(), 'landscapes': {},
             'command': ' '.join(sys.argv)}
     tasks, columns = [], []
-    skipped = []
+    skipped, seen = [], set()
     for spec in specs:
         t0 = time.time()
         table = landscape_table(spec)
+        seen.update(table.cycle_names)
         cols = [c for c in table.cycle_names
                 if args.cycles is None or c in args.cycles.split(',')]
         half = LS.LANDSCAPES[spec['name']].half if spec['kind'] == 'suite' else 'sweep'
@@ -726,6 +744,11 @@ def main(argv=None):
                       for t in range(args.trials)]
             columns += [info['cycles'][c]] * (len(methods) * args.trials)
         meta['landscapes'][spec['name']] = info
+    unknown = sorted(set(args.cycles.split(',')) - seen) if args.cycles else []
+    if unknown:
+        print('error: --cycles names %s, which no landscape here has (its columns: %s); '
+              'nothing run' % (', '.join(unknown), ', '.join(sorted(seen))), file=sys.stderr)
+        return 2
     if skipped:
         meta['left_out'] = skipped
     if not tasks:

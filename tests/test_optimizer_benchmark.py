@@ -186,3 +186,29 @@ def test_a_killed_run_resumes_from_its_journal_and_gives_the_same_results(
     assert bench.main(args + ['--output', str(out)]) == 0
     assert 'runs of other code' in capsys.readouterr().err
     assert _records(out) == _records(whole)
+
+
+def test_bad_numbers_and_unknown_columns_are_refused_before_any_run(bench, sweep_file, tmp_path,
+                                                                    capsys):
+    """
+    Bad numbers are usage errors, and a --cycles name no landscape has is named.
+
+    Each had run or failed late: --trials 0 ended on 'no column to run (: no valid design)',
+    --budgets 150 asked for more unique designs than the space holds, --budgets 0 was a
+    ValueError traceback after the landscapes were built, an unknown --cycles name looked
+    like a landscape without a valid design.
+    """
+    path, _ = sweep_file
+    out = tmp_path / 'b.json'
+    for bad, said in ((['--trials', '0'], '--trials: 0 is outside'),
+                      (['--jobs', '0'], '--jobs: 0 is outside'),
+                      (['--budgets', '1,150'], '150: a budget is a percent'),
+                      (['--budgets', '0'], '0: a budget is a percent'),
+                      (['--budgets', 'x'], "'x' is not a comma list")):
+        with pytest.raises(SystemExit) as refused:
+            bench.main(['--sweep', str(path), '--output', str(out), *bad])
+        assert refused.value.code == 2 and said in capsys.readouterr().err, bad
+    assert bench.main(['--sweep', str(path), '--cycles', 'C2,C9', '--output', str(out)]) == 2
+    err = capsys.readouterr().err
+    assert '--cycles names C9, which no landscape here has (its columns: C2)' in err
+    assert not out.exists() and list(tmp_path.iterdir()) == []
