@@ -15,7 +15,11 @@ SCRIPTS = {
     'clean': 'import signal, sys, time\n'
              'signal.signal(signal.SIGINT, lambda *a: sys.exit(0))\n'
              'print("ready", flush=True)\ntime.sleep(60)\n',
-    'default': 'import time\nprint("ready", flush=True)\ntime.sleep(60)\n',
+    # SIGINT's default action, whatever the disposition it inherits: a pytest-xdist worker
+    # can hand its children SIGINT ignored, and this stand-in then outlived the grace
+    'default': 'import signal, time\n'
+               'signal.signal(signal.SIGINT, signal.SIG_DFL)\n'
+               'print("ready", flush=True)\ntime.sleep(60)\n',
     'exit3': 'import signal, sys, time\n'
              'signal.signal(signal.SIGINT, lambda *a: sys.exit(3))\n'
              'print("ready", flush=True)\ntime.sleep(60)\n',
@@ -30,8 +34,7 @@ GRACE_S = 5.0
 
 def _graph():
     """Return a graph of the stand-in processes, started the way Graph starts nodes."""
-    # a grace period a loaded machine keeps: 'default' unwinds its KeyboardInterrupt and
-    # exits in well under a second when idle, and had outlived a 1 s grace under load
+    # a grace period on the safe side of a loaded machine: the others exit at once
     graph = Graph(nodes=(), output=io.StringIO(), grace_s=GRACE_S)
     for name, script in SCRIPTS.items():
         proc = subprocess.Popen([sys.executable, '-c', script], stdout=subprocess.PIPE,
