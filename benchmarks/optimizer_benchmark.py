@@ -44,7 +44,6 @@ removed once FILE.json is written.
 import argparse
 from concurrent.futures import ProcessPoolExecutor
 import fcntl
-import hashlib
 import json
 import math
 import os
@@ -507,13 +506,10 @@ PROGRESS_EVERY_S = 30.0
 
 def code_digest():
     """Digest of what makes a run's record: the optimizer core, this script, the twin core."""
-    from hesa_twin_pkg.core.revision import code_fingerprint
-    h = hashlib.sha256(code_fingerprint().encode())
+    from hesa_twin_pkg.core.revision import code_fingerprint, files_digest
     core = Path(P.__file__).resolve().parent
-    for f in sorted(core.glob('*.py')) + [Path(__file__).resolve()]:
-        h.update(f.name.encode())
-        h.update(f.read_bytes())
-    return h.hexdigest()[:16]
+    return files_digest(sorted(core.glob('*.py')) + [Path(__file__).resolve()],
+                        prefix=code_fingerprint().encode())
 
 
 def journal_key(tk, column):
@@ -699,14 +695,14 @@ def main(argv=None):
     meta = {'space_size': size, 'budgets': budgets_n, 'trials': args.trials,
             'methods': methods, 'versions': peers.versions(), 'landscapes': {},
             'command': ' '.join(sys.argv)}
+    wanted = set(args.cycles.split(',')) if args.cycles else None
     tasks, columns = [], []
     skipped, seen = [], set()
     for spec in specs:
         t0 = time.time()
         table = landscape_table(spec)
         seen.update(table.cycle_names)
-        cols = [c for c in table.cycle_names
-                if args.cycles is None or c in args.cycles.split(',')]
+        cols = [c for c in table.cycle_names if wanted is None or c in wanted]
         half = LS.LANDSCAPES[spec['name']].half if spec['kind'] == 'suite' else 'sweep'
         info = {'half': half, 'cycles': {},
                 'info': {k: v for k, v in table.info.items() if k != 'overrides'}}
@@ -744,7 +740,7 @@ def main(argv=None):
                       for t in range(args.trials)]
             columns += [info['cycles'][c]] * (len(methods) * args.trials)
         meta['landscapes'][spec['name']] = info
-    unknown = sorted(set(args.cycles.split(',')) - seen) if args.cycles else []
+    unknown = sorted(wanted - seen) if wanted else []
     if unknown:
         print('error: --cycles names %s, which no landscape here has (its columns: %s); '
               'nothing run' % (', '.join(unknown), ', '.join(sorted(seen))), file=sys.stderr)

@@ -25,11 +25,17 @@ def fingerprinted_files():
             if f.name not in NOT_IN_FINGERPRINT]
 
 
-@functools.lru_cache(maxsize=1)
-def code_fingerprint() -> str:
-    """Return a 16-hex digest of the twin core's Python sources (names and bytes)."""
-    h = hashlib.sha256()
-    for f in fingerprinted_files():
+def files_digest(files, prefix: bytes = b'') -> str:
+    """Return a 16-hex digest of ``prefix`` and each file's name and bytes, in the order given."""
+    h = hashlib.sha256(prefix)
+    for f in files:
+        f = Path(f)
         h.update(f.name.encode())
         h.update(f.read_bytes())
     return h.hexdigest()[:16]
+
+
+@functools.lru_cache(maxsize=1)
+def code_fingerprint() -> str:
+    """Return a 16-hex digest of the twin core's Python sources (names and bytes)."""
+    return files_digest(fingerprinted_files())
