@@ -38,7 +38,8 @@ With ``--output FILE.json``, every finished run is also appended to ``FILE.json.
 at once; a run stopped part way (Ctrl-C, a crash, a reboot) is resumed by the same command,
 which reuses the journal's runs made by the same code (the optimizer core, this script and
 the twin core) on the same landscape columns and runs only the others.  The journal is
-removed once FILE.json is written.
+removed once FILE.json is written; runs of another command with the same ``--output``
+(other methods, landscapes or trials) stay in it for that command, which then resumes them.
 """
 
 import argparse
@@ -525,6 +526,7 @@ class Journal:
         self.path = Path(str(output) + '.runs.jsonl')
         self.code = code_digest()
         self.fh = None
+        self.others = {}     # runs of another command on this output, kept for it
         # one command per output at a time: a second one would mix its runs into this one's
         self.lock_path = Path(str(output) + '.runs.lock')
         self.lock_path.parent.mkdir(parents=True, exist_ok=True)
@@ -564,15 +566,25 @@ class Journal:
                 break
         return done
 
-    def start(self, done):
-        """Start the journal afresh with the runs kept from the last one."""
+    def start(self, done, others=None):
+        """
+        Start the journal afresh with the runs kept from the last one.
+
+        ``others``: runs of another command on this output, kept for it (not used here).
+        """
+        self.others = dict(others or {})
+        self._rewrite({**self.others, **done})
+        self.fh = open(self.path, 'a')
+
+    def _rewrite(self, runs):
         tmp = self.path.with_name(self.path.name + '.part')
         with open(tmp, 'w') as fh:
             fh.write(json.dumps({'journal': 1, 'code': self.code}) + '\n')
-            for key, records in done.items():
+            for key, records in runs.items():
                 fh.write(json.dumps({'key': key, 'records': records}) + '\n')
+            fh.flush()
+            os.fsync(fh.fileno())
         os.replace(tmp, self.path)
-        self.fh = open(self.path, 'a')
 
     def add(self, key, records):
         """Append one finished run, on disk before the next one starts."""
@@ -581,25 +593,41 @@ class Journal:
         os.fsync(self.fh.fileno())
 
     def close(self, remove=False):
-        """Close the journal; ``remove``: the results are written, the journal goes too."""
+        """
+        Close the journal; ``remove``: the results are written, so this command's runs go.
+
+        Another command's runs stay in it (the journal is removed when there are none).
+        """
         if self.fh is not None:
             self.fh.close()
             self.fh = None
         if remove:
-            for path in (self.path, self.lock_path):
-                if path.exists():
-                    path.unlink()
+            if self.others:
+                # this command's runs are in its results now; another command's stay
+                self._rewrite(self.others)
+                print('journal %s kept: %d runs of another command with this --output '
+                      '(other methods, landscapes or trials); that command resumes them'
+                      % (self.path, len(self.others)), file=sys.stderr)
+            elif self.path.exists():
+                self.path.unlink()
+            if self.lock_path.exists():
+                self.lock_path.unlink()
             self.lock.close()
 
 
 def run_tasks(tasks, keys, jobs, journal=None):
     """Run the tasks not in the journal, keeping each in it; every task's records, in order."""
-    done = journal.load() if journal is not None else {}
-    done = {k: done[k] for k in keys if k in done}
+    loaded = journal.load() if journal is not None else {}
+    wanted = set(keys)
+    done = {k: loaded[k] for k in keys if k in loaded}
+    others = {k: v for k, v in loaded.items() if k not in wanted}
     if done:
         print('resuming: %d of %d runs already in %s' % (len(done), len(tasks), journal.path))
+    if others:
+        print('journal %s: %d runs of another command with this --output are kept for it, '
+              'not used here' % (journal.path, len(others)), file=sys.stderr)
     if journal is not None:
-        journal.start(done)
+        journal.start(done, others)
     todo = [(tk, key) for tk, key in zip(tasks, keys) if key not in done]
     last, t0, n0 = time.monotonic(), time.monotonic(), len(done)
 

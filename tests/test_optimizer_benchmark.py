@@ -144,7 +144,8 @@ def test_a_killed_run_resumes_from_its_journal_and_gives_the_same_results(
 
     Each run is now in ``OUTPUT.runs.jsonl`` as soon as it ends; the same command reuses the
     ones made by the same code and runs the rest, and the results equal an unbroken run's.
-    A journal of other code is not reused; a second command on the same output is refused.
+    A journal of other code is not reused; a second command on the same output is refused
+    while the first runs; one after it keeps the first one's runs for it.
     """
     import subprocess
     import sys
@@ -173,7 +174,19 @@ def test_a_killed_run_resumes_from_its_journal_and_gives_the_same_results(
     assert not out.exists()
     kept = journal.read_text().count('\n') - 1
     assert 3 <= kept < 40
+    # another command on the same output in between (it had dropped the runs kept for this
+    # one): it writes its own results and leaves this command's runs in the journal
     capsys.readouterr()
+    other = ['--sweep', str(path), '--methods', 'random', '--trials', '2', '--budgets', '1']
+    assert bench.main(other + ['--output', str(out)]) == 0
+    said = capsys.readouterr()
+    assert 'resuming' not in said.out
+    assert '%d runs of another command with this --output are kept' % kept in said.err
+    assert 'journal %s kept: %d runs of another command' % (journal, kept) in said.err
+    assert {r['method'] for r in json.loads(out.read_text())['records']} == {'random'}
+    assert journal.read_text().count('\n') - 1 == kept
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        'out.json', 'out.json.runs.jsonl', 'whole.json']
     assert bench.main(args + ['--output', str(out)]) == 0
     assert 'resuming: %d of 40 runs already in %s' % (kept, journal) in capsys.readouterr().out
     assert json.loads(out.read_text())['meta']['resumed_runs'] == kept
