@@ -103,7 +103,7 @@ HI_PSO_METHODS = {
     'recommended-v12': ('recommended-v12', {}),
     'recommended-v13': ('recommended-v13', {}),
     'recommended-v14': ('recommended-v14', {}),
-    # seventeenth round (docs/optimizer.md): a boundary trace after a basin climb once a
+    # seventeenth round (docs/optimizer-rounds.md): a boundary trace after a basin climb once a
     # peak is known (recommended-v15 = v14 + patience 1 + rank 3); the target's slice
     # walked before the survey (recommended = v15 + try-walk-first)
     'try-ctrace-1': ('recommended-v14', {'climb_trace_patience': 1}),
@@ -140,7 +140,7 @@ HI_PSO_METHODS = {
     'abl-index-swarm-only': ('improved', {'boundary_trace': False, 'local_search': False,
                                           'restart_patience': None, 'stall_iterations': 10}),
     'abl-value-snapping': ('improved', {'coordinates': 'value', 'snap_positions': True}),
-    # options tried on the tuning half in the second round and not adopted (docs/optimizer.md)
+    # options tried on the tuning half in the second round, not adopted (docs/optimizer-rounds.md)
     'try-trace-pairs': ('recommended-v1', {'trace_pairs': True}),
     'try-pairs-alternate': ('recommended-v1', {'trace_pairs': True, 'init': 'alternate'}),
     'try-pairs-p20': ('recommended-v1', {'trace_pairs': True, 'n_particles': 20}),
@@ -152,12 +152,12 @@ HI_PSO_METHODS = {
     'try-patience-4': ('recommended-v3', {'restart_patience': 4}),
     'try-particles-12': ('recommended-v3', {'n_particles': 12}),
     'try-survey-2': ('recommended-v3', {'slice_survey': 2}),
-    # fifth round (docs/optimizer.md): the number of basin climbs and their radius
+    # fifth round (docs/optimizer-rounds.md): the number of basin climbs and their radius
     'try-climbs-2': ('recommended-v4', {'basin_climbs': 2}),
     'try-climbs-8': ('recommended-v4', {'basin_climbs': 8}),
     'try-radius-0.15': ('recommended-v4', {'basin_radius': 0.15}),
     'try-radius-0.35': ('recommended-v4', {'basin_radius': 0.35}),
-    # sixth round (docs/optimizer.md): the survey's miss limit, the basin seed pool and the
+    # sixth round (docs/optimizer-rounds.md): the survey's miss limit, the basin seed pool and the
     # number of climbs (recommended = v4 + limit 16 + pool 2,000 + 16 climbs)
     'try-miss-4': ('recommended-v4', {'survey_miss_limit': 4}),
     'try-miss-8': ('recommended-v4', {'survey_miss_limit': 8}),
@@ -165,14 +165,14 @@ HI_PSO_METHODS = {
     'try-pool-2000': ('recommended-v4', {'survey_miss_limit': 16, 'basin_pool': 2000}),
     'try-pool-2000-climbs-8': ('recommended-v4', {'survey_miss_limit': 16, 'basin_pool': 2000,
                                                   'basin_climbs': 8}),
-    # seventh round (docs/optimizer.md): neighbour-slice probes (recommended = v5 + probes)
+    # seventh round (docs/optimizer-rounds.md): neighbour-slice probes (recommended = v5 + probes)
     'try-probe': ('recommended-v5', {'slice_probe_neighbours': True}),
-    # eighth round (docs/optimizer.md): cross lines from an interior target's blocked sides
+    # eighth round (docs/optimizer-rounds.md): cross lines from an interior target's blocked sides
     'try-cross-lines': ('recommended-v6', {'cross_lines': True}),
-    # ninth round (docs/optimizer.md): a quadratic response-surface step from each target
+    # ninth round (docs/optimizer-rounds.md): a quadratic response-surface step from each target
     'try-model': ('recommended-v7', {'model_step': True}),
     'try-model-wide': ('recommended-v7', {'model_step': True, 'model_margin': 100}),
-    # tenth round (docs/optimizer.md): a Sobol sample before the first swarm, some basin
+    # tenth round (docs/optimizer-rounds.md): a Sobol sample before the first swarm, some basin
     # climbs before each polish (options, not adopted)
     'try-sample-128': ('recommended-v8', {'initial_sample': 128,
                                           'climbs_before_polish': 16}),
@@ -189,7 +189,7 @@ HI_PSO_METHODS = {
                                                  'climbs_before_polish': 4}),
     'try-sample-64-early-2': ('recommended-v8', {'initial_sample': 64,
                                                  'climbs_before_polish': 2}),
-    # eleventh round (docs/optimizer.md): a sample and early climbs only once a basin climb
+    # eleventh round (docs/optimizer-rounds.md): a sample and early climbs only once a basin climb
     # has ended at an interior peak, looked for by peak_probe_climbs climbs before the
     # first polish; try-survey-climb (try-peak-3 whose survey line-climbs from its best
     # probe) became `recommended`
@@ -203,7 +203,7 @@ HI_PSO_METHODS = {
     'try-peak-2-s256': ('recommended-v8', _peak(2, sample=256)),
     'try-peak-2-c32': ('recommended-v8', _peak(2, climbs=32)),
     'try-survey-climb': ('recommended-v8', _peak(3, survey_line_climb=True)),
-    # twelfth round (docs/optimizer.md): a cap on each swarm's iterations, the descent's
+    # twelfth round (docs/optimizer-rounds.md): a cap on each swarm's iterations, the descent's
     # pattern move (not adopted) and a walk of a target the cross lines moved;
     # try-rewalk (try-swarm-10 + the walk) became `recommended`
     **{'try-swarm-%d' % n: ('recommended-v9', {'swarm_max_iterations': n})
@@ -211,13 +211,13 @@ HI_PSO_METHODS = {
     'try-pattern': ('recommended-v9', {'swarm_max_iterations': 10, 'descent_pattern': True}),
     'try-pattern-v9': ('recommended-v9', {'descent_pattern': True}),
     'try-rewalk': ('recommended-v9', {'swarm_max_iterations': 10, 'cross_lines_rewalk': True}),
-    # thirteenth round (docs/optimizer.md): the pass after the cross lines walks without
+    # thirteenth round (docs/optimizer-rounds.md): the pass after the cross lines walks without
     # the trace; it became `recommended`
     'try-rewalk-no-trace': ('recommended-v10', {'rewalk_trace': False}),
     # fourteenth round: every boundary walk of a slice ends with a line climb from its
     # best design; it became `recommended`
     'try-walk-line-climb': ('recommended-v11', {'walk_line_climb': True}),
-    # fifteenth round (docs/optimizer.md): a blocked target inside the plane keeps the
+    # fifteenth round (docs/optimizer-rounds.md): a blocked target inside the plane keeps the
     # survey when its line's boundary is at most 3 (81: any number of) n_g steps away;
     # try-survey-blocked-3 became `recommended`.  The trace that leaves the plane's
     # boundary to the walk was not adopted
@@ -226,7 +226,7 @@ HI_PSO_METHODS = {
     'try-trace-leaves-plane': ('recommended-v12', {'trace_leaves_plane': True}),
     'try-survey-3-trace-leaves-plane': ('recommended-v12', {'survey_blocked_steps': 3,
                                                             'trace_leaves_plane': True}),
-    # sixteenth round (docs/optimizer.md): an interior peak may sit on a face of the box;
+    # sixteenth round (docs/optimizer-rounds.md): an interior peak may sit on a face of the box;
     # with no slice survey after a peak (try-peak-edge-no-survey) it became `recommended`
     'try-peak-edge': ('recommended-v13', {'peak_at_box_edge': True}),
     'try-peak-edge-s256': ('recommended-v13', {'peak_at_box_edge': True, 'peak_sample': 256}),
@@ -234,11 +234,11 @@ HI_PSO_METHODS = {
     'try-peak-edge-s64': ('recommended-v13', {'peak_at_box_edge': True, 'peak_sample': 64}),
     'try-peak-edge-no-survey': ('recommended-v13', {'peak_at_box_edge': True,
                                                     'peak_skips_survey': True}),
-    # thirtieth round (docs/optimizer.md): secant steps in the boundary searches became
+    # thirtieth round (docs/optimizer-rounds.md): secant steps in the boundary searches became
     # `recommended`
     'recommended-v21': ('recommended-v21', {}),
     'try-secant': ('recommended-v21', {'boundary_secant': True}),
-    # thirty-first round (docs/optimizer.md): four of the survey's slices walked
+    # thirty-first round (docs/optimizer-rounds.md): four of the survey's slices walked
     # (try-survey-4) became `recommended`
     'recommended-v22': ('recommended-v22', {}),
     'try-survey-4': ('recommended-v22', {'slice_survey': 4}),

@@ -19,7 +19,7 @@ base, per budget:
 
 A difference in total hits says little by itself: two rules that trade columns move the
 total by a few hits in either direction. The p-value says whether the split is more
-than chance (docs/optimizer.md, twenty-third round).
+than chance (docs/optimizer-rounds.md, twenty-third round).
 
     python benchmarks/optimizer_compare.py a.json b.json --base recommended
 

@@ -16,7 +16,7 @@ that misses the optimum falls into one of these classes:
 
     python benchmarks/optimizer_miss_census.py --landscapes syn-multimodal-t3,syn-multimodal-t4
 
-Diagnosis for choosing the next rule: run it on the tuning half (docs/optimizer.md,
+Diagnosis for choosing the next rule: run it on the tuning half (docs/optimizer-rounds.md,
 twenty-first round).
 """
 

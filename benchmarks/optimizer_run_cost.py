@@ -1,6 +1,6 @@
 """Time long Hi-PSO runs of several variants side by side, interleaved, on one synthetic instance.
 
-The cost figure of each round in docs/optimizer.md ("a 20,000-evaluation run on
+The cost figure of each round in docs/optimizer-rounds.md ("a 20,000-evaluation run on
 syn-multimodal s12"); the variants alternate run by run, so load on a shared machine
 falls on all of them alike:
 

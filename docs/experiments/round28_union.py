@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Hits of independent runs taken together (twenty-eighth round, docs/optimizer.md).
+"""Hits of independent runs taken together (twenty-eighth round, docs/optimizer-rounds.md).
 
 Reads ``optimizer_benchmark.py --output`` files. For every budget, column and group of k
 consecutive trials (0-1, 2-3, ... for k = 2), the group hits if any of its runs hits: the

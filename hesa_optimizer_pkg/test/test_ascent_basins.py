@@ -1,6 +1,6 @@
 """The optimum's ascent basin (``LandscapeTable.ascent_ends``) and the engine's climb log.
 
-Twenty-first round (docs/optimizer.md): a miss census asks whether a run climbed from the
+Twenty-first round (docs/optimizer-rounds.md): a miss census asks whether a run climbed from the
 optimum's ascent basin, so both must be right: the basin against a climb done design by
 design, the log against the climbs a run made.
 """

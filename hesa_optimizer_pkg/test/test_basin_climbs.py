@@ -1,4 +1,4 @@
-"""Basin climbs of the recommended Hi-PSO (fifth round, docs/optimizer.md "Fifth round").
+"""Basin climbs of the recommended Hi-PSO (fifth round, docs/optimizer-rounds.md "Fifth round").
 
 Before each restart the engine climbs from the best *basin seeds*: evaluated feasible
 designs with no better evaluated design within ``basin_radius``.  On a landscape of

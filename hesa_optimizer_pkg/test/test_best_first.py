@@ -3,7 +3,7 @@
 Before a restart, ``polish_swarm_best`` polishes the swarm's own best, then the best design
 so far.  After the probe climbs the best so far is often a climb's end, better than the
 swarm's best; the polish that runs first also takes the run's one slice survey, which then
-starts far from the better design (docs/optimizer.md, eighteenth round: the survey from the
+starts far from the better design (docs/optimizer-rounds.md, eighteenth round: the survey from the
 swarm's best spent the rest of a run's budget before it could walk the best's slice).
 ``polish_best_first`` polishes the best so far first when it is feasible and better, while
 that survey is still to come (not once a climb has ended at a peak: no survey then, and the

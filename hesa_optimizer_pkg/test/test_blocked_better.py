@@ -7,7 +7,7 @@ below the incumbent (0.28 against 0.61), so they are never traced, although the 
 infeasible neighbour across the boundary is better than anything found (0.66).  With
 ``climb_trace_blocked_better`` such an end is traced too, with pairs of dimensions (the
 bump's best boundary design is one bore step up and one displacement and gear step down
-from the end, a corner that single steps pass by); docs/optimizer.md, nineteenth round.
+from the end, a corner that single steps pass by); docs/optimizer-rounds.md, nineteenth round.
 """
 
 from hesa_optimizer_pkg.core import landscapes as LS

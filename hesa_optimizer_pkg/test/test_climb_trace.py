@@ -1,4 +1,4 @@
-"""The boundary trace after a basin climb (seventeenth round, docs/optimizer.md).
+"""The boundary trace after a basin climb (seventeenth round, docs/optimizer-rounds.md).
 
 Line climbs stop where every single-axis step is worse or infeasible; on a bump cut by the
 constraint that is a corner of the feasible staircase, often far below the bump's best

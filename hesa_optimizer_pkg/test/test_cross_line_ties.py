@@ -8,7 +8,7 @@ search went to the first side (+1) only. On the scratch twin tx38 (gear-motor pr
 rating, minimum gas fraction 0.15) C5, the feasible part of the optimum's line lay on the
 other side: 2 of 10 runs ended 7.4e-3 below the optimum. With
 ``cross_line_both_ways_on_tie`` equally violating sides are both searched;
-docs/optimizer.md, thirty-fourth round.
+docs/optimizer-rounds.md, thirty-fourth round.
 """
 
 from hesa_optimizer_pkg.core import landscapes as LS

@@ -1,4 +1,4 @@
-"""The interior-peak check of Hi-PSO (eleventh round, docs/optimizer.md "Eleventh round").
+"""The interior-peak check of Hi-PSO (eleventh round, docs/optimizer-rounds.md "Eleventh round").
 
 The boundary polish (trace, slice walk and survey) assumes the optimum lies on the
 constraint boundary.  A basin climb that ends at an *interior peak* (feasible, every axis

@@ -7,7 +7,7 @@ climbs end at the top of a bump whose infeasible neighbour is *worse* as well: t
 objective itself tops out there, the constraint did not stop the climb, yet the run never
 switches to the multimodal search (space-filling sample, basin climbs before every polish,
 no survey) and spends its budget surveying one bump.  With ``peak_beside_boundary`` such an
-end is a peak; docs/optimizer.md, twentieth round.
+end is a peak; docs/optimizer-rounds.md, twentieth round.
 """
 
 from hesa_optimizer_pkg.core import landscapes as LS

@@ -7,7 +7,7 @@ is worse, and 0 is always worse, so a climb that ends on the edge of the valid r
 where eta_r may still grow, was taken for an interior peak: the run then dropped its slice
 survey for the multimodal search.  On the scratch twin tx20 (minimum gas fraction 0.2) C3
 that cost the optimum.  With ``peak_needs_valid_neighbours`` an invalid neighbour never
-counts as worse; docs/optimizer.md, thirty-third round.
+counts as worse; docs/optimizer-rounds.md, thirty-third round.
 """
 
 from hesa_optimizer_pkg.core import landscapes as LS

@@ -5,7 +5,7 @@ landscape is a function of (bore, ratio, k_t). Its top can be a ridge across k_t
 flat to a few 1e-6: which catalogue design is best depends on how near each k_t's best ratio
 falls to a catalogue ratio, and axis climbs end on another k_t's. Scratch twins of that kind
 (tx43-tx50: a minimum gas fraction of 0.2-0.3, 9-13 Ohm, study preset) were missed in six
-columns (tx48 C5 in all 10 runs, 3.1e-6 and 5.5e-6 below); docs/optimizer.md, thirty-fifth
+columns (tx48 C5 in all 10 runs, 3.1e-6 and 5.5e-6 below); docs/optimizer-rounds.md, thirty-fifth
 round.  ``ratio_ridge`` checks the assumption on an equal-ratio pair and, if it holds, climbs
 each k_t's line of distinct ratios (into the feasible set first) from the polished target.
 """

@@ -547,7 +547,7 @@ def _preferred_kt_table(space, ahead=3):
     the slice's preferred candidate. ``ahead`` slices of (0, 1), (0, 2), (1, 0), (1, 1)
     prefer the target's k_t (9) and are a little worse than slice (2, 3), which prefers
     k_t 2: the survey's probes at k_t 9 rank (2, 3) behind those ``ahead`` (the shape of the
-    low-load twins' misses, thirty-first and thirty-second rounds in docs/optimizer.md).
+    low-load twins' misses, thirty-first and thirty-second rounds in docs/optimizer-rounds.md).
     """
     b, d, g, k = np.meshgrid(*[np.arange(n) for n in SHAPE], indexing='ij')
     coupling = (g + 1.0) * (k + 1.0) * SCALE[b, d] * 0.4

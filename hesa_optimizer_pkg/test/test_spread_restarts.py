@@ -1,4 +1,4 @@
-"""The fourth round of the recommended Hi-PSO (docs/optimizer.md, "Fourth round").
+"""The fourth round of the recommended Hi-PSO (docs/optimizer-rounds.md, "Fourth round").
 
 Spread restarts, the edge-only interior survey and the warm-started survey.
 """

@@ -5,7 +5,7 @@ often about 1 % of the grid, was touched only on its lower slope next to a bette
 another bump, so nearest-better clustering never made it a basin seed.  A thin-plate-spline
 surrogate of every evaluation predicts such a bump's top; ``surrogate_picks`` evaluates the
 best predictions that beat every evaluated design near them and climbs those that turn out
-to be seeds, with the Gauss-Southwell climb (docs/optimizer.md, twenty-fourth round).
+to be seeds, with the Gauss-Southwell climb (docs/optimizer-rounds.md, twenty-fourth round).
 """
 
 from hesa_optimizer_pkg.core import landscapes as LS
@@ -185,7 +185,7 @@ def test_the_schedule_leaves_runs_whose_asks_are_far_apart_as_they_were():
 
     Not every short run is unchanged: where late restarts come close together (101 of
     the 4,510 tuning runs, interior non-monotone and plateau landscapes) an ask is skipped
-    (docs/optimizer.md, twenty-fifth round).
+    (docs/optimizer-rounds.md, twenty-fifth round).
     """
     table = LS.synthetic_table('multimodal', [533])
     for seed in range(3):

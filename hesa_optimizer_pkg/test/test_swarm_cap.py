@@ -1,6 +1,6 @@
 """The cap on each swarm's iterations and the descent's pattern move (twelfth round).
 
-docs/optimizer.md "Twelfth round".  A swarm restarts after ``restart_patience`` iterations
+docs/optimizer-rounds.md "Twelfth round".  A swarm restarts after ``restart_patience`` iterations
 without improving its best.  A swarm that keeps improving by small steps (a long gentle
 slope, as the eta_load objective of the gear-motor twins has) is never restarted by that
 rule and can spend most of the budget before the local phases start;

@@ -81,7 +81,7 @@ class LandscapeTable:
         step moves to the best feasible axis neighbour (one candidate step along one
         variable) that is strictly better, until none is.  The designs whose end is the
         optimum form the optimum's *ascent basin*, what a climb that follows the slope
-        reaches it from (a landscape's property, not a method's; docs/optimizer.md,
+        reaches it from (a landscape's property, not a method's; docs/optimizer-rounds.md,
         twenty-first round).
         """
         shape = self.space.shape
@@ -514,7 +514,7 @@ LANDSCAPES: Dict[str, Landscape] = {ls.name: ls for ls in (
               damping_bound=1.7e4),
     # (twin-gear-motor-bound-1.5e4, held out here, moved to the tuning half in the
     # eighteenth round; its place is taken by twin-gear-motor-lpa-p0-2.5e5-rex-19-bound-1.55e4)
-    # held out in the fourth round (h4-h6 of docs/optimizer.md, run once, never tuned on)
+    # held out in the fourth round (h4-h6 of docs/optimizer-rounds.md, run once, never tuned on)
     Landscape('twin-rex-35-bound-1.25e4', 'evaluation', 'R_ex = 35 Ohm, c+ = 1.25e4 N s/m',
               overrides={'external_resistance_ohm': 35.0}, damping_bound=1.25e4),
     Landscape('twin-gear-motor-hpa-p0-4e5-bound-1.4e4', 'evaluation', 'gear-motor preset, '
@@ -528,7 +528,7 @@ LANDSCAPES: Dict[str, Landscape] = {ls.name: ls for ls in (
     # fifth round: fresh instances of every synthetic family, defined before the round's
     # tuning and first run for its report
     *_synthetic_instances('e2', 'evaluation', _FIFTH_EVALUATION_SEEDS),
-    # held out in the fifth round (h7-h9 of docs/optimizer.md, run once, never tuned on)
+    # held out in the fifth round (h7-h9 of docs/optimizer-rounds.md, run once, never tuned on)
     Landscape('twin-rex-12-pipe-4m-bound-1.6e4', 'evaluation', 'R_ex = 12 Ohm, pipe 4 m, '
               'c+ = 1.6e4 N s/m',
               overrides={'external_resistance_ohm': 12.0, 'pipe_length_m': 4.0},
@@ -541,7 +541,7 @@ LANDSCAPES: Dict[str, Landscape] = {ls.name: ls for ls in (
               '4.5e5 Pa, R_ex = 50 Ohm, c+ = 1.75e4 N s/m',
               overrides={'hpa_precharge_pressure_pa': 4.5e5, 'external_resistance_ohm': 50.0},
               damping_bound=1.75e4),
-    # held out in the sixth round (h10-h12 of docs/optimizer.md, run once, never tuned on)
+    # held out in the sixth round (h10-h12 of docs/optimizer-rounds.md, run once, never tuned on)
     Landscape('twin-rex-40-bound-1.35e4', 'evaluation', 'R_ex = 40 Ohm, c+ = 1.35e4 N s/m',
               overrides={'external_resistance_ohm': 40.0}, damping_bound=1.35e4),
     Landscape('twin-gear-motor-hpa-p0-3.5e5-bound-1.5e4', 'evaluation', 'gear-motor preset, '

@@ -993,7 +993,7 @@ class LocalPhases:
         best one; it stops when no neighbour is better.
         About 1.5 times the evaluations of :meth:`climb`, whose fixed axis order can carry
         a seed on the optimum's bump over to a neighbouring one; from the same seeds this
-        climb reaches the optimum more than twice as often (docs/optimizer.md, twenty-third
+        climb reaches the optimum more than twice as often (docs/optimizer-rounds.md, twenty-third
         round).  Used from surrogate picks.  False when the run must stop.
         """
         eng = self.engine

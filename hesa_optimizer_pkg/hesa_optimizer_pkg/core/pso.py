@@ -428,22 +428,22 @@ VARIANTS['recommended-v22'] = replace(VARIANTS['recommended-v21'], boundary_seca
 VARIANTS['recommended-v23'] = replace(VARIANTS['recommended-v22'], slice_survey=4)
 #: recommended-v23 that walks the five best slices of its survey (thirty-second round: at
 #: 1 Ohm the optimum's slice ranked fifth; the same best design in every run of both
-#: halves; docs/optimizer.md), kept for comparison.
+#: halves; docs/optimizer-rounds.md), kept for comparison.
 VARIANTS['recommended-v24'] = replace(VARIANTS['recommended-v23'], slice_survey=5)
 #: recommended-v24 whose interior-peak check does not read an invalid neighbour as a worse
 #: one (thirty-third round: a climb end on the edge of a twin's valid region was taken for
-#: a peak and the run dropped its slice survey; docs/optimizer.md).
+#: a peak and the run dropped its slice survey; docs/optimizer-rounds.md).
 VARIANTS['recommended-v25'] = replace(VARIANTS['recommended-v24'],
                                       peak_needs_valid_neighbours=True)
 #: recommended-v25 whose cross line from an infeasible design between two invalid ones
 #: searches both directions (thirty-fourth round: with a low rating and a large minimum gas
 #: fraction the feasible part of the optimum's line lay on the side not searched;
-#: docs/optimizer.md), kept for comparison.
+#: docs/optimizer-rounds.md), kept for comparison.
 VARIANTS['recommended-v26'] = replace(VARIANTS['recommended-v25'],
                                       cross_line_both_ways_on_tie=True)
 #: recommended-v26 that climbs every k_t's n_g / D_m line where only that ratio matters
 #: (thirty-fifth round: on study-preset twins with a large minimum gas fraction the optimum
-#: sits on a ridge across k_t, flat to a few 1e-6; docs/optimizer.md).
+#: sits on a ridge across k_t, flat to a few 1e-6; docs/optimizer-rounds.md).
 VARIANTS['recommended'] = replace(VARIANTS['recommended-v26'], ratio_ridge=True)
 
 

@@ -2,7 +2,7 @@
 
 On a multimodal landscape the optimum's bump can be small (about 1 % of the grid) and
 touched by the swarm only on its lower slope, next to a better design of another bump, so
-nearest-better clustering never makes it a basin seed (docs/optimizer.md, twenty-third and
+nearest-better clustering never makes it a basin seed (docs/optimizer-rounds.md, twenty-third and
 twenty-fourth rounds).  A thin-plate-spline RBF fitted to the evaluations costs no
 evaluations and, from the values on that slope, predicts the bump's top.  A *pick* is an
 unevaluated design the model predicts to beat every evaluated design within ``radius``
