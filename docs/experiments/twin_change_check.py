@@ -49,7 +49,7 @@ def main(argv=None):
     ap.add_argument('--parts', type=int, default=1)
     args = ap.parse_args(argv)
     if args.old_paths:
-        paths = {name: str(LS.sweep_path(params, LS._cycles_suffix(cycles)))
+        paths = {name: str(LS.sweep_path(params, cycles))
                  for name, params, cycles in twin_landscapes()}
         with open(args.old_paths, 'w') as fh:
             json.dump(paths, fh, indent=1)

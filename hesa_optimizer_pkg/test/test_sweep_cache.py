@@ -45,7 +45,7 @@ def test_a_cached_sweep_of_other_twin_code_is_computed_again(data_dir):
     cycles = {'fast': DutyCycle(0.005, 4.0)}
     planted = run_sweep(params, cycles, None, progress=False,
                         designs=learning_space_grid()[::1001])
-    path = sweep_path(params, LS._cycles_suffix(cycles))
+    path = sweep_path(params, cycles)
     LS.write_sweep(planted, path, params.fingerprint())
     df, got = LS.cached_sweep(params, cycles)          # made by this code: reused as it is
     assert got == path and len(df) == len(planted)
@@ -53,6 +53,24 @@ def test_a_cached_sweep_of_other_twin_code_is_computed_again(data_dir):
     df, got = LS.cached_sweep(params, cycles)          # another code's: the full sweep again
     assert got == path and len(df) == len(learning_space_grid())
     assert sweep_code_fingerprint(path) == twin_code_fingerprint()
+
+
+def test_a_cached_sweep_of_other_cycles_is_computed_again(data_dir):
+    """
+    A file under a landscape's name that holds other cycles is not that landscape.
+
+    Before 2026-12-25 `hesa sweep --cycles C2` wrote its one cycle under the name of the full
+    six-cycle sweep, and the suite's `twin-default` would have been built from it.
+    """
+    params = load_parameters(external_resistance_ohm=21.0)
+    cycles = {'fast': DutyCycle(0.005, 4.0)}
+    path = sweep_path(params, cycles)
+    other = run_sweep(params, {'slow': DutyCycle(0.005, 0.5)}, None, progress=False,
+                      designs=learning_space_grid()[::1001])
+    LS.write_sweep(other, path, params.fingerprint())
+    df, got = LS.cached_sweep(params, cycles)
+    assert got == path and list(df['cycle'].astype(str).unique()) == ['fast']
+    assert len(df) == len(learning_space_grid())
 
 
 def test_kfold_shows_the_robust_optimum_only_from_a_sweep_of_this_twin(data_dir):
@@ -66,3 +84,10 @@ def test_kfold_shows_the_robust_optimum_only_from_a_sweep_of_this_twin(data_dir)
     assert set(robust) >= {'best_mean', 'best_worst_case'}
     _restamp(path, '0123456789abcdef')
     assert robust_from_sweep(params, names) is None
+    # a sweep of exactly the k-fold's cycles (`hesa sweep --cycles C3 C1 C2`) serves too
+    own = sweep_path(params, names[::-1])
+    assert own == sweep_path(params, names) != path
+    run_sweep(params, names[::-1], own, progress=False, designs=learning_space_grid()[::97])
+    robust = robust_from_sweep(params, names)
+    assert robust['sweep'] == str(own) and robust['n_feasible_on_all'] > 0
+    assert robust_from_sweep(params, names + ['C4']) is None     # it lacks C4

@@ -7,7 +7,8 @@ The command line of ``hesa sweep`` (also ``python -m hesa_twin_pkg.sweep_cli``):
         [--cycles C1 C2 ...] [--output sweep.parquet] [--stride N] [--top N]
 
 Writes the table of ``core.sweep.run_sweep`` to Parquet (without ``--output``: to
-``data_dir('sweeps', '<fingerprint>.parquet')``), then prints per cycle the true feasible
+``data_dir('sweeps', '<fingerprint>.parquet')`` for the six study cycles, or a name with the
+cycles' digest and the stride, ``core.paths.sweep_file``), then prints per cycle the true feasible
 optimum and the most robust designs over the chosen cycles.  Units at this edge: bore in mm,
 displacement in cc/rev.  The command line lives here, outside ``core``, so that a change to
 it leaves the twin code's digest (and every cached sweep and k-fold pool) as it was.
@@ -68,7 +69,8 @@ def main(argv=None):
                     choices=list(STUDY_DUTY_CYCLES), help='duty cycles (default all six)')
     ap.add_argument('--output', default=None,
                     help='Parquet file to write (default: sweeps/<parameters fingerprint>'
-                    '.parquet in the data folder)')
+                    '.parquet in the data folder; other --cycles or a --stride add to the '
+                    'name)')
     ap.add_argument('--params', default=None,
                     help='parameter file: packaged format, plain name: value, or a ROS '
                     'parameter file (its /hesa/twin section); default: the packaged preset')
@@ -92,10 +94,8 @@ def main(argv=None):
     stride = args.stride
     grid = learning_space_grid()[::stride]
     output = args.output
-    if output is None:
-        output = default_output(params)
-        if stride > 1:  # a partial table never takes the full sweep's name
-            output = output.with_name('%s-stride%d.parquet' % (params.fingerprint(), stride))
+    if output is None:  # a sweep of fewer cycles or a stride never takes the full sweep's name
+        output = default_output(params, args.cycles, stride)
     t0 = time.perf_counter()
     df = run_sweep(params, args.cycles, output, progress=not args.no_progress,
                    designs=grid, objective=args.objective)

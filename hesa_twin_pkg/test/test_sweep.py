@@ -81,7 +81,7 @@ def test_the_twin_code_digest_covers_the_model_and_not_the_command_lines():
 
 def test_sweep_records_fingerprint_preset_and_objective(tmp_path, monkeypatch, capsys):
     from hesa_twin_pkg.core.parameters import load_parameters
-    from hesa_twin_pkg.core.sweep import read_fingerprint
+    from hesa_twin_pkg.core.sweep import default_output, read_fingerprint
     import pyarrow.parquet as pq
     monkeypatch.setenv('HESA_DATA_DIR', str(tmp_path / 'data'))
     gear = load_parameters(preset='gear-motor')
@@ -89,7 +89,10 @@ def test_sweep_records_fingerprint_preset_and_objective(tmp_path, monkeypatch, c
                  '--stride', '997', '--no-progress']) == 0
     text = capsys.readouterr().out
     assert 'max eta_load' in text and 'gear-motor' in text
-    path = tmp_path / 'data' / 'sweeps' / ('%s-stride997.parquet' % gear.fingerprint())
+    path = default_output(gear, ['C5'], 997)
+    assert path.parent == tmp_path / 'data' / 'sweeps'
+    assert path.name.startswith(gear.fingerprint() + '-')
+    assert path.name.endswith('-stride997.parquet')
     assert path.exists() and read_fingerprint(path) == gear.fingerprint()
     meta = pq.read_schema(path).metadata
     assert meta[b'hesa.preset'] == b'gear-motor' and meta[b'hesa.objective'] == b'eta_load'
@@ -101,3 +104,32 @@ def test_sweep_records_fingerprint_preset_and_objective(tmp_path, monkeypatch, c
                  '--output', str(out)]) == 0
     assert read_fingerprint(out) == load_parameters(ros).fingerprint()
     assert not list(tmp_path.glob('*.tmp'))
+
+
+def test_a_sweep_of_fewer_cycles_keeps_its_own_name(tmp_path, monkeypatch, capsys):
+    """
+    `hesa sweep --cycles C2` had written over the six-cycle sweep of the same parameters.
+
+    The default name was the parameters' fingerprint alone, which the landscape suite and
+    k-fold's robust optimum read as the sweep of all six cycles.
+    """
+    from hesa_twin_pkg.core.parameters import load_parameters
+    from hesa_twin_pkg.core.paths import sweep_file
+    monkeypatch.setenv('HESA_DATA_DIR', str(tmp_path))
+    fp = load_parameters().fingerprint()
+    assert main(['--stride', '997', '--no-progress']) == 0
+    full = tmp_path / 'sweeps' / ('%s-stride997.parquet' % fp)
+    assert sorted(pd.read_parquet(full)['cycle'].astype(str).unique()) == list(STUDY_DUTY_CYCLES)
+    before = full.read_bytes()
+    assert main(['--cycles', 'C3', 'C1', '--stride', '997', '--no-progress']) == 0
+    assert full.read_bytes() == before
+    (part,) = set((tmp_path / 'sweeps').iterdir()) - {full}
+    assert sorted(pd.read_parquet(part)['cycle'].astype(str).unique()) == ['C1', 'C3']
+    capsys.readouterr()
+    # one name per set of cycles, whatever their order; the six in any order are the full one
+    assert part == sweep_file(fp, ['C1', 'C3'], 997) == sweep_file(fp, ['C3', 'C1'], 997)
+    assert sweep_file(fp, list(STUDY_DUTY_CYCLES)[::-1]) == sweep_file(fp) == \
+        tmp_path / 'sweeps' / ('%s.parquet' % fp)
+    # other amplitudes under study names are other cycles
+    moved = dict(STUDY_DUTY_CYCLES, C1=STUDY_DUTY_CYCLES['C2'])
+    assert sweep_file(fp, moved) != sweep_file(fp)

@@ -42,8 +42,8 @@ from .landscapes import read_sweep
 from .oracle import CountingOracle, CycleOracle, cycles_array
 from .pso import check_objective, config_differences, config_record, hi_pso, resolve_config
 from .results import KFoldChoice, KFoldGroup, KFoldResult, KFoldTest
-from .twin import atomic_output, robust_designs, study_cycles, sweep_code_fingerprint, \
-    sweep_path, twin_code_fingerprint
+from .twin import atomic_output, robust_designs, study_cycles, STUDY_DUTY_CYCLES, \
+    sweep_code_fingerprint, sweep_path, twin_code_fingerprint
 
 POOL_FORMAT = 'hesa-kfold-memory-pool'
 POOL_VERSION = 1
@@ -72,22 +72,25 @@ def robust_from_sweep(params, names: Sequence[str],
                       objective: str = 'eta_r') -> Optional[Dict[str, object]]:
     """Best mean and best worst-case ``objective`` over ``names`` from the cached sweep.
 
-    None when no sweep of the same parameters, made by this twin code (its recorded digest),
-    exists: a sweep of an older model is not shown as this one's.  The entries keep the
+    The sweep is that of the six study cycles (``hesa sweep``) or else that of exactly
+    ``names`` (``hesa sweep --cycles ...``).  None when neither, of the same parameters and
+    made by this twin code (its recorded digest), exists: a sweep of an older model is not
+    shown as this one's.  The entries keep the
     pool's keys ``mean_eta_r`` / ``min_eta_r`` for eta_r and add ``mean`` / ``min`` (of
     ``objective``).
     """
     if params is None:
         return None
-    path = sweep_path(params)
-    if not path.exists():
-        return None
-    if sweep_code_fingerprint(path) != twin_code_fingerprint():
-        return None
-    df, fingerprint = read_sweep(path)
-    if fingerprint not in (None, params.fingerprint()):
-        return None
-    if not set(names) <= set(df['cycle'].astype(str)):
+    paths = [sweep_path(params)]
+    if set(names) <= set(STUDY_DUTY_CYCLES):
+        paths.append(sweep_path(params, names))
+    for path in paths:
+        if path.exists() and sweep_code_fingerprint(path) == twin_code_fingerprint():
+            df, fingerprint = read_sweep(path)
+            if fingerprint in (None, params.fingerprint()) and \
+                    set(names) <= set(df['cycle'].astype(str)):
+                break
+    else:
         return None
     df = df[df['cycle'].astype(str).isin(list(names))].copy()
     df['cycle'] = pd.Categorical(df['cycle'].astype(str), categories=list(names))

@@ -21,8 +21,6 @@ Method defaults are chosen on the ``tuning`` half only; results are reported on 
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-import hashlib
-import json
 from pathlib import Path
 from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
@@ -119,14 +117,6 @@ class LandscapeTable:
 # ----------------------------------------------------------------------------
 # sweeps
 # ----------------------------------------------------------------------------
-def _cycles_suffix(cycles: Mapping[str, DutyCycle]) -> str:
-    if list(cycles) == list(STUDY_DUTY_CYCLES) and all(
-            cycles[n] == STUDY_DUTY_CYCLES[n] for n in cycles):
-        return ''
-    blob = json.dumps({n: [c.amplitude_m, c.frequency_hz] for n, c in cycles.items()})
-    return '-' + hashlib.sha256(blob.encode()).hexdigest()[:8]
-
-
 def write_sweep(df, path: Path, fingerprint: str) -> None:
     """Write a sweep atomically (temp + rename) with its parameters' and twin code's digests."""
     import pyarrow as pa
@@ -155,14 +145,17 @@ def cached_sweep(params: TwinParameters, cycles: Optional[Mapping[str, DutyCycle
     Return the full sweep of ``params`` on ``cycles``, from the data folder when cached.
 
     A cached sweep is reused only when the twin code that made it is this one (its recorded
-    digest, :func:`~.twin.twin_code_fingerprint`); otherwise it is computed again and
-    replaced, so a fixed kernel never serves results of the old one.
+    digest, :func:`~.twin.twin_code_fingerprint`) and it holds exactly these cycles;
+    otherwise it is computed again and replaced, so a fixed kernel never serves results of
+    the old one, nor a sweep of fewer cycles a landscape of more.
     """
     cycles = dict(STUDY_DUTY_CYCLES if cycles is None else cycles)
-    path = sweep_path(params, _cycles_suffix(cycles))
+    path = sweep_path(params, cycles)
     if path.exists() and sweep_code_fingerprint(path) == twin_code_fingerprint():
         df, _ = read_sweep(path)
-        return df, path
+        # before 2026-12-25, `hesa sweep --cycles C2` wrote its one cycle under this name
+        if sorted(df['cycle'].astype(str).unique()) == sorted(cycles):
+            return df, path
     df = run_sweep(params, cycles, None, progress=progress)
     write_sweep(df, path, params.fingerprint())
     return df, path

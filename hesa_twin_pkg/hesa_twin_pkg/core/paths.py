@@ -3,7 +3,8 @@ Where the project keeps user data, and how every file is written: whole or not a
 
 A YAML file that cannot be parsed is named here too, in one line (``yaml_error_reason``).
 
-Memory pools, sweeps and recordings go to the data folder, never the working folder.
+Memory pools, sweeps and recordings go to the data folder, never the working folder;
+``sweep_file`` names a cached sweep there.
 
 ``$HESA_DATA_DIR`` if set, else ``$XDG_DATA_HOME/hesa-twin`` (``~/.local/share/hesa-twin``).
 Every command that writes results without an explicit ``--output`` writes below this folder.
@@ -31,6 +32,39 @@ def data_dir(*parts):
     base = os.environ.get('HESA_DATA_DIR') or os.path.join(
         os.environ.get('XDG_DATA_HOME') or os.path.expanduser('~/.local/share'), 'hesa-twin')
     return Path(base, *parts)
+
+
+def sweep_file(fingerprint, cycles=None, stride=1):
+    """
+    Return where the sweep of the parameters ``fingerprint`` on ``cycles`` is kept.
+
+    ``data_dir('sweeps', '<fingerprint>[-<cycles digest>][-stride<N>].parquet')``.  The six
+    study cycles (``cycles`` None, or all six in any order) have no cycles digest; any other
+    set, a subset of them or other amplitudes and frequencies, has a file of its own, so that
+    a sweep of fewer cycles never takes the full sweep's place.  ``cycles``: names of study
+    cycles, or a mapping name -> DutyCycle (study names with study values count as study
+    cycles, in the study's order).  ``stride`` > 1: a partial table (``hesa sweep --stride``).
+    """
+    name = fingerprint + _cycles_digest(cycles)
+    if stride > 1:
+        name += '-stride%d' % stride
+    return data_dir('sweeps', name + '.parquet')
+
+
+def _cycles_digest(cycles):
+    if cycles is None:
+        return ''
+    import hashlib
+    import json
+    from .catalogue import STUDY_DUTY_CYCLES
+    if not hasattr(cycles, 'items'):
+        cycles = {name: STUDY_DUTY_CYCLES[name] for name in cycles}
+    if all(STUDY_DUTY_CYCLES.get(name) == cyc for name, cyc in cycles.items()):
+        cycles = {name: cycles[name] for name in STUDY_DUTY_CYCLES if name in cycles}
+        if len(cycles) == len(STUDY_DUTY_CYCLES):
+            return ''
+    blob = json.dumps({n: [c.amplitude_m, c.frequency_hz] for n, c in cycles.items()})
+    return '-' + hashlib.sha256(blob.encode()).hexdigest()[:8]
 
 
 def yaml_error_reason(err):

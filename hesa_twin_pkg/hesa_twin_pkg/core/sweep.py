@@ -8,7 +8,8 @@ or eta_load) and ``robust_designs``, over the chosen cycles, the most robust des
 mean and best worst-case objective among designs feasible on every chosen cycle).  The
 Parquet schema metadata holds the parameters' fingerprint (``hesa.parameters_fingerprint``),
 the twin code's digest, the preset and the objective; ``default_output`` names where a
-sweep is kept when no path is given (``data_dir('sweeps', '<fingerprint>.parquet')``).  The
+sweep is kept when no path is given (``data_dir('sweeps', '<fingerprint>.parquet')`` for the
+six study cycles, a name of its own for any other set of cycles or a stride).  The
 command line (``hesa sweep``) is ``hesa_twin_pkg.sweep_cli``, outside the core.
 """
 
@@ -21,7 +22,7 @@ import pandas as pd
 from .batch import evaluate
 from .catalogue import learning_space_grid, STUDY_DUTY_CYCLES
 from .design import DESIGN_FIELDS, grid_designs
-from .paths import atomic_output, data_dir
+from .paths import atomic_output, sweep_file
 from .revision import code_fingerprint, CODE_FINGERPRINT_KEY
 from .validity import Validity
 
@@ -50,9 +51,9 @@ def _progress_bar(total, enabled):
     return cb, bar
 
 
-def default_output(params):
-    """Return where a sweep of ``params`` goes without --output (looked up by fingerprint)."""
-    return data_dir('sweeps', '%s.parquet' % params.fingerprint())
+def default_output(params, cycles=None, stride=1):
+    """Return where a sweep of ``params`` on ``cycles`` goes without --output (sweep_file)."""
+    return sweep_file(params.fingerprint(), cycles, stride)
 
 
 def write_parquet(df, path, params, objective='eta_r'):
