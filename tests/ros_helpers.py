@@ -15,11 +15,11 @@ from hesa_twin_pkg.node_common import LATE_CALLBACK_MARKERS, ROSOUT_ON_DEAD_CONT
 _STARTED = []
 
 
-def start_process(cmd, log_path=None):
+def start_process(cmd, log_path=None, env=None):
     """Start ``cmd`` in its own process group, output to ``log_path`` (or discarded)."""
     out = open(log_path, 'wb') if log_path else subprocess.DEVNULL
     proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                            start_new_session=True)
+                            start_new_session=True, env=env)
     proc.log_path = log_path
     _STARTED.append(proc)
     return proc

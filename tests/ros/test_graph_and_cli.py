@@ -1,6 +1,7 @@
 """The graph as users start it (hesa launch, parameter files) and the CLI against it."""
 
 import json
+import os
 import signal
 import subprocess
 import time
@@ -19,7 +20,12 @@ from ros_helpers import run_cli, start_process, stop_process, wait_for_service
 
 @pytest.fixture
 def graph(tmp_path, ros_node):
-    """Start the whole graph the way users start it, from a parameter file."""
+    """
+    Start the whole graph the way users start it, from a parameter file.
+
+    Its data folder is the test's (``tmp_path / 'data'``), not the user's: the optimizer
+    reads cached sweeps from there.
+    """
     params = tmp_path / 'graph.yaml'
     params.write_text(
         '/hesa/twin:\n'
@@ -30,7 +36,8 @@ def graph(tmp_path, ros_node):
         '  ros__parameters:\n'
         '    memory_pool_dir: %s\n' % (tmp_path / 'pools'))
     proc = start_process(['hesa', 'launch', '--params-file', str(params)],
-                         tmp_path / 'launch.log')
+                         tmp_path / 'launch.log',
+                         env=dict(os.environ, HESA_DATA_DIR=str(tmp_path / 'data')))
     wait_for_service(ros_node.node, EvaluateDesign, '/hesa/twin/evaluate_design')
     wait_for_service(ros_node.node, Optimize, '/hesa/optimizer/optimize')
     yield proc
@@ -96,7 +103,18 @@ def test_parameters_out_of_range_are_refused_at_run_time_with_a_reason(graph):
     assert 'external_resistance_ohm' in listed.stdout and 'sample_rate_hz' in listed.stdout
 
 
-def test_cli_optimize_kfold_excite_and_echo(graph, tmp_path):
+def test_cli_optimize_kfold_excite_and_echo(graph, tmp_path, monkeypatch):
+    # a sweep of the graph's twin on exactly the k-fold's cycles, in the graph's data folder:
+    # hesa kfold prints its robust optimum beside the choice (issue 12, item 6)
+    from hesa_optimizer_pkg.core.kfold import robust_from_sweep
+    from hesa_optimizer_pkg.core.twin import run_sweep, sweep_path
+    from hesa_twin_pkg.core.catalogue import learning_space_grid
+    monkeypatch.setenv('HESA_DATA_DIR', str(tmp_path / 'data'))
+    twin = load_parameters(external_resistance_ohm=30.0)
+    run_sweep(twin, ['C6', 'C5'], sweep_path(twin, ['C6', 'C5']), progress=False,
+              designs=learning_space_grid()[::97])
+    robust = robust_from_sweep(twin, ['C5', 'C6'])
+    assert robust['n_feasible_on_all'] > 0
     done = run_cli('optimize', '--cycle', 'C5', '--method', 'hi_pso', '--particles', '6',
                    '--iterations', '3', '--seed', '1')
     assert done.returncode == 0, done.stderr
@@ -121,6 +139,11 @@ def test_cli_optimize_kfold_excite_and_echo(graph, tmp_path):
     human = run_cli('kfold', '--cycles', 'C5', 'C6', '--method', 'hi_pso', '--particles', '6',
                     '--iterations', '3', '--rerun', str(rrd))  # same goal: resumes the run
     assert 'chosen global design' in human.stdout and 'k-fold cross test' in human.stdout
+    best = robust['best_mean']
+    assert 'robust optimum from the sweep (%d designs feasible on all cycles), by eta_r:' % (
+        robust['n_feasible_on_all']) in human.stdout
+    assert '  best mean        D %.0f mm  D_m %.1f cc/rev  n_g %.1f  k_t %.3f N m/A  mean eta_r ' \
+        '%.4f' % (best['D'], best['D_m'], best['n_g'], best['k_t'], best['mean']) in human.stdout
     # --rerun: the same result in a recording (cross-test values, the chosen row)
     from hesa_viewer_pkg.core import readback, views
     ent = readback.read_entities(rrd)
