@@ -4,7 +4,11 @@ Evaluate the whole learning space on chosen duty cycles and print the optimum.
 The command line of ``hesa sweep`` (also ``python -m hesa_twin_pkg.sweep_cli``):
 
     hesa sweep [--preset gear-motor] [--objective eta_load] [--params FILE]
-        [--cycles C1 C2 ...] [--output sweep.parquet] [--stride N] [--top N]
+        [--cycles C1 C2 ...] [--duty-cycle AMPLITUDE_MM FREQUENCY_HZ ...]
+        [--output sweep.parquet] [--stride N] [--top N]
+
+``--duty-cycle 30 1`` adds the sine cycle of 30 mm at 1 Hz, named ``30mm-1Hz`` in the table
+(repeat it for more); with it, the study cycles are swept only when ``--cycles`` names them.
 
 Writes the table of ``core.sweep.run_sweep`` to Parquet (without ``--output``: to
 ``data_dir('sweeps', '<fingerprint>.parquet')`` for the six study cycles, or a name with the
@@ -15,6 +19,7 @@ it leaves the twin code's digest (and every cached sweep and k-fold pool) as it 
 """
 
 import argparse
+import math
 from pathlib import Path
 import sys
 import time
@@ -22,7 +27,8 @@ import time
 import pandas as pd
 
 from .cli_arguments import bounded
-from .core.catalogue import learning_space_grid, STUDY_DUTY_CYCLES
+from .core.catalogue import learning_space_grid, resolve_cycle, STUDY_DUTY_CYCLES
+from .core.errors import CycleError
 from .core.parameters import load_parameters, PRESET_RESOURCES
 from .core.paths import check_output_file
 from .core.sweep import default_output, OBJECTIVES, optimum_table, robust_designs, run_sweep
@@ -62,11 +68,31 @@ def print_report(df, top=5, file=None, objective='eta_r'):
           file=file)
 
 
+def duty_cycles(ap, args):
+    """Return {name: DutyCycle} of --cycles and --duty-cycle (catalogue units in, SI out)."""
+    names = args.cycles if args.cycles is not None else (
+        [] if args.duty_cycle else list(STUDY_DUTY_CYCLES))
+    cycles = {name: STUDY_DUTY_CYCLES[name] for name in names}
+    for amplitude_mm, frequency_hz in args.duty_cycle:
+        if not (math.isfinite(amplitude_mm) and amplitude_mm > 0.0):
+            ap.error('--duty-cycle %g %g: the amplitude must be a finite number > 0 mm'
+                     % (amplitude_mm, frequency_hz))
+        try:
+            _, cycle = resolve_cycle('', amplitude_mm * 1e-3, frequency_hz)
+        except CycleError as err:
+            ap.error('--duty-cycle %g %g: %s' % (amplitude_mm, frequency_hz, err))
+        cycles['%gmm-%gHz' % (amplitude_mm, frequency_hz)] = cycle
+    return cycles
+
+
 def main(argv=None):
     """Run the sweep the command line asks for, print its report; return the exit status."""
     ap = argparse.ArgumentParser(prog='hesa sweep', description=__doc__.split('\n\n')[0])
-    ap.add_argument('--cycles', nargs='+', default=list(STUDY_DUTY_CYCLES),
-                    choices=list(STUDY_DUTY_CYCLES), help='duty cycles (default all six)')
+    ap.add_argument('--cycles', nargs='+', default=None, choices=list(STUDY_DUTY_CYCLES),
+                    help='study duty cycles (default all six, or none with --duty-cycle)')
+    ap.add_argument('--duty-cycle', nargs=2, action='append', default=[], type=float,
+                    metavar=('AMPLITUDE_MM', 'FREQUENCY_HZ'),
+                    help='another sine duty cycle, named like 30mm-1Hz (repeat for more)')
     ap.add_argument('--output', default=None,
                     help='Parquet file to write (default: sweeps/<parameters fingerprint>'
                     '.parquet in the data folder; other --cycles or a --stride add to the '
@@ -90,14 +116,15 @@ def main(argv=None):
             ap.error('--output %s: the sweep is written as Parquet, so its name ends in '
                      '.parquet (a CSV from it: pandas.read_parquet(F).to_csv(...))'
                      % args.output)
+    cycles = duty_cycles(ap, args)
     params = load_parameters(args.params, preset=args.preset)
     stride = args.stride
     grid = learning_space_grid()[::stride]
     output = args.output
     if output is None:  # a sweep of fewer cycles or a stride never takes the full sweep's name
-        output = default_output(params, args.cycles, stride)
+        output = default_output(params, cycles, stride)
     t0 = time.perf_counter()
-    df = run_sweep(params, args.cycles, output, progress=not args.no_progress,
+    df = run_sweep(params, cycles, output, progress=not args.no_progress,
                    designs=grid, objective=args.objective)
     dt = time.perf_counter() - t0
     print('Evaluated %d design-cycles in %.1f s (preset %s, parameters %s) -> %s'

@@ -6,6 +6,7 @@ from hesa_twin_pkg.core.sweep import optimum_table, robust_designs, run_sweep
 from hesa_twin_pkg.sweep_cli import main
 import numpy as np
 import pandas as pd
+import pytest
 
 
 def test_run_sweep_writes_a_pandas_table(params, tmp_path):
@@ -54,7 +55,6 @@ def test_sweep_command_prints_the_tables(tmp_path, capsys):
 
 def test_the_sweep_command_refuses_a_stride_or_top_below_its_range(tmp_path, capsys):
     """``--stride 0`` had run the full sweep (taken as 1), ``--top -3`` listed fewer designs."""
-    import pytest
     for argv in (('--stride', '0'), ('--stride', '-5'), ('--top', '-3'), ('--stride', 'x')):
         with pytest.raises(SystemExit) as refused:
             main([*argv, '--output', str(tmp_path / 's.parquet'), '--no-progress'])
@@ -133,3 +133,43 @@ def test_a_sweep_of_fewer_cycles_keeps_its_own_name(tmp_path, monkeypatch, capsy
     # other amplitudes under study names are other cycles
     moved = dict(STUDY_DUTY_CYCLES, C1=STUDY_DUTY_CYCLES['C2'])
     assert sweep_file(fp, moved) != sweep_file(fp)
+
+
+def test_a_sweep_on_other_duty_cycles_from_the_command_line(tmp_path, monkeypatch, capsys):
+    """
+    --duty-cycle AMPLITUDE_MM FREQUENCY_HZ sweeps cycles other than C1..C6.
+
+    The issue's twin variants include other duty cycles; hesa sweep took the six study
+    cycles only, so such a variant could not be made from the command line for the
+    benchmark's --sweep.
+    """
+    from hesa_twin_pkg.core.catalogue import DutyCycle
+    from hesa_twin_pkg.core.parameters import load_parameters
+    from hesa_twin_pkg.core.paths import sweep_file
+    monkeypatch.setenv('HESA_DATA_DIR', str(tmp_path))
+    params = load_parameters()
+    assert main(['--duty-cycle', '30', '1', '--duty-cycle', '12.5', '2.5', '--cycles', 'C2',
+                 '--stride', '997', '--no-progress']) == 0
+    assert '30mm-1Hz' in capsys.readouterr().out
+    cycles = {'C2': STUDY_DUTY_CYCLES['C2'], '30mm-1Hz': DutyCycle(0.030, 1.0),
+              '12.5mm-2.5Hz': DutyCycle(0.0125, 2.5)}
+    path = sweep_file(params.fingerprint(), cycles, 997)
+    got = pd.read_parquet(path)
+    want = run_sweep(params, cycles, None, progress=False, designs=learning_space_grid()[::997])
+    assert list(got['cycle'].cat.categories) == list(cycles)
+    assert np.array_equal(got['amplitude_m'].to_numpy(), want['amplitude_m'].to_numpy())
+    assert np.array_equal(got['eta_r'].to_numpy(), want['eta_r'].to_numpy())
+    # without --cycles, only the cycles given
+    assert main(['--duty-cycle', '30', '1', '--stride', '997', '--no-progress']) == 0
+    only = sweep_file(params.fingerprint(), {'30mm-1Hz': DutyCycle(0.030, 1.0)}, 997)
+    assert list(pd.read_parquet(only)['cycle'].cat.categories) == ['30mm-1Hz']
+    # a cycle the twin cannot run is a usage error, before anything is swept
+    files = sorted(tmp_path.rglob('*'))
+    for bad, said in ((['0', '1'], 'the amplitude must be a finite number > 0 mm'),
+                      (['nan', '1'], 'the amplitude must be'),
+                      (['30', '0'], 'frequency_hz must be finite and > 0'),
+                      (['30', 'inf'], 'frequency_hz must be finite and > 0')):
+        with pytest.raises(SystemExit) as refused:
+            main(['--duty-cycle', *bad, '--stride', '997', '--no-progress'])
+        assert refused.value.code == 2 and said in capsys.readouterr().err, bad
+    assert sorted(tmp_path.rglob('*')) == files
