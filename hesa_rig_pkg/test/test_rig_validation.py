@@ -126,7 +126,8 @@ def test_a_bag_without_rig_samples_names_its_topics_and_a_twin_bag_says_how_to_s
     """
     A bag of the twin's samples (hesa record of an excitation) is no rig test.
 
-    The refusal says so and how to see its loops, where it had only listed the topics.
+    The refusal says so and how to see its loops (hesa view BAG), where it had only listed
+    the topics; that reader refuses a twin bag it cannot draw, with the reason.
     """
     from hesa_rig_pkg.core.bags import BagWriter, qos_profile
     topics = {'twin': ('/hesa/twin/samples', 'hesa_msgs/msg/TwinSample'),
@@ -138,11 +139,25 @@ def test_a_bag_without_rig_samples_names_its_topics_and_a_twin_bag_says_how_to_s
         load_runs(tmp_path / 'twin')
     assert 'has no /hesa/rig/samples topic' in str(refused.value)
     assert 'recording of the twin' in str(refused.value)
-    assert 'hesa replay %s' % (tmp_path / 'twin') in str(refused.value)
+    assert 'hesa view %s --save F.rrd' % (tmp_path / 'twin') in str(refused.value)
     with pytest.raises(BagError) as refused:
         load_runs(tmp_path / 'other')
     assert 'its topics: /hesa/twin/efficiency' in str(refused.value)
     assert 'recording of the twin' not in str(refused.value)
+    # the reader behind hesa view BAG: a twin bag without samples, a bag without the topic
+    from hesa_rig_pkg.core.recording import is_twin_bag, load_twin_excitations
+    from hesa_rig_pkg.core.signals import SignalError
+    assert is_twin_bag(tmp_path / 'twin') and not is_twin_bag(tmp_path / 'other')
+    with pytest.raises(SignalError, match='no samples on /hesa/twin/samples'):
+        load_twin_excitations(tmp_path / 'twin')
+    with pytest.raises(BagError, match="has no /hesa/twin/samples topic .the twin's samples."):
+        load_twin_excitations(tmp_path / 'other')
+    with BagWriter(tmp_path / 'typed') as bag:     # the right name, another type
+        bag.add_topic('/hesa/twin/samples', 'hesa_msgs/msg/RigSample',
+                      [qos_profile('reliable', 'volatile', 1000)])
+    with pytest.raises(BagError, match='has type hesa_msgs/msg/RigSample, expected '
+                                       'hesa_msgs/msg/TwinSample'):
+        load_twin_excitations(tmp_path / 'typed')
 
 
 def test_a_record_without_motion_or_force_is_refused_not_a_perfect_match():

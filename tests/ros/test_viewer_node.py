@@ -72,6 +72,66 @@ def test_bridge_logs_every_period_of_a_real_excitation(node_processes, ros_node,
     assert {'sim_time', 'stamp', 'log_time'} <= set(ent[views.SERIES_FORCE + '/twin'])
 
 
+def test_a_recorded_twin_excitation_is_drawn_offline_as_the_live_view_draws_it(
+        node_processes, ros_node, tmp_path):
+    """
+    A twin excitation recorded with hesa record, then hesa view BAG: the same loops, offline.
+
+    Such a bag had been refused ("no /hesa/rig/samples topic") with a hint to start a live
+    view and replay the bag into it.
+    """
+    from ros_helpers import run_cli, start_process
+    node_processes.start('hesa_twin_pkg', 'twin_node', name='twin',
+                         log_path=tmp_path / 'twin.log',
+                         ros_args=['-p', 'sample_rate_hz:=%.1f' % RATE])
+    client = wait_for_service(ros_node.node, RunExcitation, RUN)
+    bag, log = tmp_path / 'twin_bag', tmp_path / 'record.log'
+    recorder = start_process(['hesa', 'record', '--output', str(bag), '--topics', TWIN_SAMPLES,
+                              TWIN_EFFICIENCY], log)
+    deadline = time.monotonic() + 60.0
+    while 'recording ' not in (log.read_text() if log.exists() else ''):
+        assert time.monotonic() < deadline and recorder.poll() is None, log.read_text()
+        time.sleep(0.1)
+    deadline = time.monotonic() + 60.0
+    while time.monotonic() < deadline and not all(
+            ros_node.node.count_subscribers(t) >= 1 for t in (TWIN_SAMPLES, TWIN_EFFICIENCY)):
+        ros_node.spin_once(0.1)
+    time.sleep(1.0)  # the twin's publishers match the recorder's readers
+    periods = 6
+    answer = call(ros_node.executor, client, RunExcitation.Request(
+        duty_cycle=DutyCycle(name='C5'), periods=periods, real_time_factor=2.0))
+    assert answer.error_code == RunExcitation.Response.SUCCESS, answer.message
+    time.sleep(periods / 5.0 / 2.0 + 4.0)
+    assert stop_process(recorder) == 0, log.read_text()
+    rrd = tmp_path / 'offline.rrd'
+    done = run_cli('view', str(bag), '--save', str(rrd))
+    assert done.returncode == 0, done.stderr
+    params = load_parameters()
+    cycle = STUDY_DUTY_CYCLES['C5']
+    samples, stride = publishing_grid(params, cycle, RATE)
+    n = samples // stride
+    assert "the twin's excitation %d" % answer.excitation_id in done.stdout
+    assert '%d samples, %d periods logged' % (periods * n, periods) in done.stdout
+    assert '%d period figures' % periods in done.stdout
+    ent = readback.read_entities(rrd)
+    strips = [s for p in readback.loop_entities(ent, 'twin') for s in readback.strips(ent, p)]
+    assert len(strips) == periods
+    series = simulate_periodic(params, design_row(params), cycle, samples_per_period=samples)
+    for strip in strips:     # the loops the live test checks, from the bag
+        assert strip.shape == (n + 1, 2)
+        np.testing.assert_allclose(strip[:, 0], series.z_m[::stride] * 1e3, rtol=1e-5,
+                                   atol=1e-5)
+        np.testing.assert_allclose(strip[:, 1], -series.f_d_n[::stride] * 1e-3, rtol=1e-5,
+                                   atol=1e-5)
+    assert readback.scalars(ent, views.SERIES_FORCE + '/twin').size == periods * n
+    eta = readback.scalars(ent, views.POWER_ETA + '/twin')
+    assert eta.size == periods
+    np.testing.assert_allclose(eta, series.metrics['eta_r'], rtol=1e-9)
+    # and hesa validate still refuses it, naming the way to see it
+    refused = run_cli('validate', str(bag))
+    assert refused.returncode == 3 and 'hesa view %s --save' % bag in refused.stderr
+
+
 def test_a_value_out_of_range_is_refused_at_start_and_leaves_no_recording(node_processes,
                                                                           tmp_path):
     """Every node: the reason in one line, exit 2, no traceback; the viewer opens no file.

@@ -18,7 +18,9 @@ HELP = 'see the graph (or a bag and its twin prediction) in Rerun: --serve, --sp
 def add_arguments(parser):
     parser.description = (
         'Without BAG: run the /hesa/viewer bridge and log the live graph. With BAG: turn the '
-        "bag's rig samples and the twin's prediction for them into a recording (no graph). "
+        "bag's rig samples and the twin's prediction for them into a recording (no graph); a "
+        "bag of the twin's own samples (hesa record --topics /hesa/twin/samples "
+        '/hesa/twin/efficiency) is drawn as the live view draws it. '
         'Default sink: --serve on a headless machine, --spawn with a display.')
     parser.add_argument('bags', nargs='*', metavar='BAG', help='rosbag2 bag folder(s)')
     parser.add_argument('--save', metavar='FILE.rrd', help='write the recording to FILE.rrd')
@@ -99,10 +101,17 @@ def _offline(args, rec, params):
     """Log each bag and its twin prediction; (exit code, whether any bag was logged)."""
     from hesa_rig_pkg.core.bags import BagError
     from hesa_rig_pkg.core.signals import SignalError
-    from hesa_viewer_pkg.core.offline import bag_to_recording
+    from hesa_rig_pkg.core.recording import is_twin_bag
+    from hesa_viewer_pkg.core.offline import bag_to_recording, twin_bag_to_recording
     code, logged = EXIT_OK, False
     for bag in args.bags:
         try:
+            if is_twin_bag(bag):    # hesa record of the twin's own topics: no rig test
+                s = twin_bag_to_recording(rec.stream, bag, keep=args.keep,
+                                          bound_ns_per_m=params.damping_bound_ns_per_m)
+                _print_twin_bag(bag, s)
+                logged = True
+                continue
             s = bag_to_recording(rec.stream, bag, params, keep=args.keep)
         except (BagError, SignalError, ValueError) as err:
             code = fail('view', str(err), EXIT_REFUSED)
@@ -124,6 +133,18 @@ def _offline(args, rec, params):
     if logged:
         _wait(args, rec)
     return code, logged
+
+
+def _print_twin_bag(bag, s):
+    print("%s: the twin's excitation %d (%s): %d samples, %d periods logged (loop points %s), "
+          '%d period figures, %.1f s' % (bag, s['excitation_id'], s['source'] or 'no frame id',
+                                         s['samples'], s['periods'], _span(s['points']),
+                                         s['figures'], s['seconds']), flush=True)
+    if s['excitations'] > 1:
+        print('  note: the bag holds %d excitations; the first is shown' % s['excitations'])
+    if s['partial']:
+        print('  note: its last %.0f period was cut short and is not drawn as a loop'
+              % s['partial'])
 
 
 def _span(points):

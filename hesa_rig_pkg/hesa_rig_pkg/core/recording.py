@@ -15,6 +15,9 @@ the first sample; ``start_ns`` keeps the absolute stamp).
   (QoS from the graph's topic table), built at a temporary path and renamed when complete,
   so a failure never leaves a partial bag at ``path``.
 * :func:`run_message`, :func:`sample_messages`: typestore messages for a bag writer or a node.
+* :func:`load_twin_excitations` (``path``): a bag of the twin's own samples (``hesa record
+  --topics /hesa/twin/samples /hesa/twin/efficiency`` of an excitation), no rig test, as a
+  list of :class:`TwinExcitation`, for ``hesa view BAG``.
 """
 
 from dataclasses import dataclass, field, replace
@@ -29,8 +32,12 @@ from .signals import SignalError
 
 RUN_TOPIC = '/hesa/rig/run'
 SAMPLES_TOPIC = '/hesa/rig/samples'
-#: the twin's excitation samples: a bag of them is no rig test, but replays into a live view
+#: the twin's excitation samples and per-period figures: a bag of them is no rig test, but
+#: ``hesa view`` draws it (:func:`load_twin_excitations`) and it replays into a live view
 TWIN_SAMPLES_TOPIC = '/hesa/twin/samples'
+TWIN_EFFICIENCY_TOPIC = '/hesa/twin/efficiency'
+TWIN_SAMPLE_TYPE = 'hesa_msgs/msg/TwinSample'
+TWIN_EFFICIENCY_TYPE = 'hesa_msgs/msg/TwinEfficiency'
 RUN_TYPE = 'hesa_msgs/msg/RigRun'
 SAMPLE_TYPE = 'hesa_msgs/msg/RigSample'
 #: Offered QoS as in hesa_twin_pkg/topics.py (LATCHED_QOS for the run, SAMPLES_QOS for samples);
@@ -256,8 +263,8 @@ def load_runs(path):
     with open_bag(path) as bag:
         topics = bag.topics
         if SAMPLES_TOPIC not in topics:
-            hint = ('; it is a recording of the twin, not of a rig: to see its loops, start '
-                    'hesa view (live, no BAG), then hesa replay %s' % path
+            hint = ('; it is a recording of the twin, not of a rig: to see its loops, '
+                    'hesa view %s --save F.rrd' % path
                     if TWIN_SAMPLES_TOPIC in topics else '')
             raise BagError('%s has no %s topic (rig samples); its topics: %s%s'
                            % (path, SAMPLES_TOPIC, ', '.join(sorted(topics)) or 'none', hint))
@@ -298,4 +305,93 @@ def load_runs(path):
                      if mask & PRESSURE_BITS[name]}
         out.append(RigRecord(info, (stamps - stamps[0]) * 1e-9, data[:, 0], data[:, 1],
                              data[:, 2], data[:, 3], pressures, int(stamps[0])))
+    return out
+
+
+# -- the twin's own samples -------------------------------------------------------------------
+
+@dataclass
+class TwinExcitation:
+    """
+    One excitation of the twin as a bag holds it (SI), samples in stamp order.
+
+    ``stamp_ns``: the samples' header stamps (the twin's simulated time); ``periods``: the
+    excitation's ``TwinEfficiency`` figures, one dict per period (``stamp_ns``,
+    ``period_index``, ``eta_r``, ``c_pk_ns_per_m``), empty when the bag has none;
+    ``frequency_hz``: the duty cycle's, from them (None without them).
+    """
+
+    excitation_id: int
+    source: str
+    stamp_ns: np.ndarray
+    displacement_m: np.ndarray
+    velocity_m_per_s: np.ndarray
+    force_n: np.ndarray
+    electrical_power_w: np.ndarray
+    mechanical_power_w: np.ndarray
+    periods: list = field(default_factory=list)
+    frequency_hz: float = None
+
+
+def is_twin_bag(path):
+    """Whether the bag at ``path`` holds the twin's samples and no rig samples."""
+    with open_bag(path) as bag:
+        topics = bag.topics
+    return TWIN_SAMPLES_TOPIC in topics and SAMPLES_TOPIC not in topics
+
+
+def load_twin_excitations(path):
+    """
+    Load every excitation of a bag of the twin's samples: a list in order of first stamp.
+
+    Raises BagError for a bag without the twin's samples or with a topic of another type,
+    SignalError for a bag whose sample topic holds no message.
+    """
+    rows, periods, source = {}, {}, {}
+    with open_bag(path) as bag:
+        topics = bag.topics
+        if TWIN_SAMPLES_TOPIC not in topics:
+            raise BagError("%s has no %s topic (the twin's samples); its topics: %s"
+                           % (path, TWIN_SAMPLES_TOPIC, ', '.join(sorted(topics)) or 'none'))
+        wanted = [TWIN_SAMPLES_TOPIC]
+        for topic, type_name in ((TWIN_SAMPLES_TOPIC, TWIN_SAMPLE_TYPE),
+                                 (TWIN_EFFICIENCY_TOPIC, TWIN_EFFICIENCY_TYPE)):
+            if topic in topics and topics[topic].type_name != type_name:
+                raise BagError('%s: %s has type %s, expected %s'
+                               % (path, topic, topics[topic].type_name, type_name))
+        if TWIN_EFFICIENCY_TOPIC in topics:
+            wanted.append(TWIN_EFFICIENCY_TOPIC)
+        for message in bag.messages(wanted):
+            msg = bag.decode(message)
+            key = int(msg.excitation_id)
+            stamp = int(msg.header.stamp.sec) * 10**9 + int(msg.header.stamp.nanosec)
+            if message.topic == TWIN_EFFICIENCY_TOPIC:
+                periods.setdefault(key, []).append({
+                    'stamp_ns': stamp, 'period_index': int(msg.period_index),
+                    'eta_r': float(msg.evaluation.eta_r),
+                    'c_pk_ns_per_m': float(msg.evaluation.peak_damping_ns_per_m),
+                    'frequency_hz': float(msg.duty_cycle.frequency_hz)})
+                continue
+            source.setdefault(key, msg.header.frame_id)
+            rows.setdefault(key, []).append((
+                stamp, msg.displacement_m, msg.velocity_m_per_s, msg.force_n,
+                msg.electrical_power_w, msg.mechanical_power_w))
+    if not rows:
+        raise SignalError('%s: no samples on %s' % (path, TWIN_SAMPLES_TOPIC))
+    out = []
+    for key, samples in rows.items():
+        a = np.array(sorted(samples), dtype=object)
+        figures = sorted(periods.get(key, []), key=lambda p: p['period_index'])
+        hz = [p['frequency_hz'] for p in figures if p['frequency_hz'] > 0]
+        out.append(TwinExcitation(
+            excitation_id=key, source=source[key],
+            stamp_ns=np.array(a[:, 0], dtype=np.int64),
+            displacement_m=np.array(a[:, 1], dtype=float),
+            velocity_m_per_s=np.array(a[:, 2], dtype=float),
+            force_n=np.array(a[:, 3], dtype=float),
+            electrical_power_w=np.array(a[:, 4], dtype=float),
+            mechanical_power_w=np.array(a[:, 5], dtype=float),
+            periods=[{k: v for k, v in p.items() if k != 'frequency_hz'} for p in figures],
+            frequency_hz=hz[0] if hz else None))
+    out.sort(key=lambda ex: int(ex.stamp_ns[0]))
     return out

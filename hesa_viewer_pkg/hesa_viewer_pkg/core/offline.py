@@ -1,7 +1,8 @@
 """
 Log offline data to Rerun: twin periods, rig bags with the twin's prediction, sweeps, k-fold.
 
-Also an optimizer run with its trace; everything goes through :mod:`.views`.
+Also a bag of the twin's own samples, and an optimizer run with its trace; everything goes
+through :mod:`.views`.
 
 A rig bag is read by the rig core (``hesa_rig_pkg.core.recording.load_runs``) and the twin's
 prediction for it and the per-period metrics come from the rig core's validation
@@ -213,6 +214,50 @@ def bag_to_recording(rec, bag_path, params=None, keep=views.DEFAULT_KEEP, run_id
                    seconds=time.perf_counter() - t0, test_name=record.info.test_name,
                    prediction=prediction)
     return summary
+
+
+# --- a bag of the twin's own samples --------------------------------------------------------
+def twin_bag_to_recording(rec, bag_path, keep=views.DEFAULT_KEEP, bound_ns_per_m=None):
+    """
+    Log the first excitation of a bag of the twin's samples as the live view logs it.
+
+    Series, loops (cut by the live view's :class:`~.periods.PeriodSplitter`, so each loop is
+    the one the live view would draw) and the per-period figures of ``/hesa/twin/efficiency``
+    when the bag has them; time is the excitation's simulated time from its first sample.
+    Returns a summary (``excitations`` in the bag, the one shown, its samples, loops and
+    their points, period figures, partial tail dropped).
+    """
+    from hesa_rig_pkg.core.recording import load_twin_excitations
+    from .periods import PeriodSplitter
+    t0 = time.perf_counter()
+    excitations = load_twin_excitations(bag_path)
+    ex = excitations[0]
+    stamp = ex.stamp_ns * 1e-9
+    origin = stamp[0]
+    t = stamp - origin
+    views.log_series(rec, 'twin', t, stamp, z_m=ex.displacement_m,
+                     v_m_per_s=ex.velocity_m_per_s, f_n=ex.force_n,
+                     power_w={'electrical': ex.electrical_power_w,
+                              'mechanical': ex.mechanical_power_w})
+    splitter = PeriodSplitter(period_hint_s=None if not ex.frequency_hz
+                              else 1.0 / ex.frequency_hz)
+    loops = splitter.push({'t': t, 'z': ex.displacement_m, 'stamp': stamp, 'f': ex.force_n})
+    loops += splitter.finish()
+    for p in loops:
+        views.log_loop(rec, 'twin', p['z'], p['f'], p['index'], p['t'][-1], p['stamp'][-1],
+                       keep=keep)
+    if ex.periods:
+        ends = np.array([p['stamp_ns'] for p in ex.periods]) * 1e-9
+        views.log_period_metrics(
+            rec, 'twin', ends - origin, [p['period_index'] for p in ex.periods],
+            eta=[p['eta_r'] for p in ex.periods],
+            c_pk_ns_per_m=[p['c_pk_ns_per_m'] for p in ex.periods],
+            bound_ns_per_m=None if bound_ns_per_m is None else [bound_ns_per_m] * len(ends),
+            stamp_s=ends)
+    return {'excitations': len(excitations), 'excitation_id': ex.excitation_id,
+            'source': ex.source, 'samples': int(t.size), 'periods': len(loops),
+            'points': [int(p['z'].size) for p in loops], 'figures': len(ex.periods),
+            'partial': int(splitter.partial), 'seconds': time.perf_counter() - t0}
 
 
 # --- sweep, k-fold, optimizer -------------------------------------------------------------
