@@ -75,3 +75,46 @@ def test_broken_csv_writes_nothing(tmp_path):
     assert not (tmp_path / 'bag').exists()
     done = run_cli('validate', str(tmp_path / 'nothing'))
     assert done.returncode == 3 and 'does not exist' in done.stderr
+
+
+def test_a_twin_bag_with_a_cut_period_and_two_excitations_says_so(tmp_path):
+    """
+    A twin bag stopped mid-period, with two excitations: what hesa view draws of it.
+
+    The first excitation only, its whole periods as loops, and a note for each of the other
+    excitation and the cut tail (the recorder stopped mid-period).
+    """
+    import numpy as np
+    from hesa_rig_pkg.core.bags import BagWriter, qos_profile, typestore
+    from hesa_viewer_pkg.core import readback, views
+    types = typestore().types
+    Header, Time = types['std_msgs/msg/Header'], types['builtin_interfaces/msg/Time']
+    bag = tmp_path / 'twin'
+    rate, hz = 400.0, 2.0
+    with BagWriter(bag) as writer:
+        writer.add_topic('/hesa/twin/samples', 'hesa_msgs/msg/TwinSample',
+                         [qos_profile('reliable', 'volatile', 1000)])
+        for excitation, start_ns, periods in ((7, 10**9, 2.5), (8, 30 * 10**9, 1.0)):
+            for k in range(int(periods * rate / hz)):
+                t = k / rate
+                t_ns = start_ns + int(round(t * 1e9))
+                z = 0.01 * np.sin(2 * np.pi * hz * t)
+                v = 0.01 * 2 * np.pi * hz * np.cos(2 * np.pi * hz * t)
+                writer.write_message('/hesa/twin/samples', t_ns, types[
+                    'hesa_msgs/msg/TwinSample'](
+                        header=Header(stamp=Time(sec=t_ns // 10**9, nanosec=t_ns % 10**9),
+                                      frame_id='twin'),
+                        excitation_id=excitation, displacement_m=z, velocity_m_per_s=v,
+                        force_n=2000.0 * v, electrical_power_w=1.0, mechanical_power_w=2.0,
+                        pressure_difference_pa=0.0, motor_flow_m3_per_s=0.0, emf_v=0.0))
+    rrd = tmp_path / 't.rrd'
+    done = run_cli('view', str(bag), '--save', str(rrd))
+    assert done.returncode == 0, done.stderr
+    assert "the twin's excitation 7 (twin): 500 samples, 2 periods logged (loop points " \
+        '201..201), 0 period figures' in done.stdout
+    assert 'note: the bag holds 2 excitations; the first is shown' in done.stdout
+    assert 'note: its last period was cut short and is not drawn as a loop' in done.stdout
+    ent = readback.read_entities(rrd)
+    strips = [s for p in readback.loop_entities(ent, 'twin') for s in readback.strips(ent, p)]
+    assert len(strips) == 2 and all(s.shape == (201, 2) for s in strips)
+    assert readback.scalars(ent, views.SERIES_FORCE + '/twin').size == 500

@@ -143,8 +143,7 @@ def _print_twin_bag(bag, s):
     if s['excitations'] > 1:
         print('  note: the bag holds %d excitations; the first is shown' % s['excitations'])
     if s['partial']:
-        print('  note: its last %.0f period was cut short and is not drawn as a loop'
-              % s['partial'])
+        print('  note: its last period was cut short and is not drawn as a loop')
 
 
 def _span(points):
