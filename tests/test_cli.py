@@ -20,6 +20,17 @@ def test_help_lists_every_command():
         assert run_cli(command, '--help').returncode == 0, command
 
 
+def test_commands_a_test_starts_write_to_the_sessions_data_folder_not_the_users():
+    """tests/conftest.py gives the session its own HESA_DATA_DIR; child processes inherit it."""
+    data = Path(os.environ['HESA_DATA_DIR'])
+    assert data.name.startswith('hesa-test-data-')
+    done = run_cli('sweep', '--cycles', 'C6', '--stride', '997', '--no-progress',
+                   timeout_s=300)
+    assert done.returncode == 0, done.stderr
+    written = Path(done.stdout.split(' -> ')[1].split()[0])
+    assert written.parent == data / 'sweeps' and written.exists()
+
+
 def test_sweep_through_the_cli_writes_a_table(tmp_path):
     out = tmp_path / 'sweep.parquet'
     rrd = tmp_path / 'sweep.rrd'
