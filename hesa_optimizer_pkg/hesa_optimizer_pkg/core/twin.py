@@ -17,9 +17,10 @@ from hesa_twin_pkg.core import batch, design, model
 from hesa_twin_pkg.core import catalogue
 from hesa_twin_pkg.core.catalogue import DutyCycle, STUDY_DUTY_CYCLES
 from hesa_twin_pkg.core.parameters import load_parameters, ParameterError, TwinParameters
-from hesa_twin_pkg.core.paths import atomic_output, check_output_file, data_dir, sweep_file
+from hesa_twin_pkg.core.paths import atomic_output, check_output_file, data_dir
 from hesa_twin_pkg.core.revision import code_fingerprint, CODE_FINGERPRINT_KEY
-from hesa_twin_pkg.core.sweep import read_fingerprint, robust_designs, run_sweep
+from hesa_twin_pkg.core.sweep import default_output, read_fingerprint, robust_designs, \
+    run_sweep
 import numpy as np
 
 from . import space as _space
@@ -109,8 +110,8 @@ def sweep_code_fingerprint(path) -> Optional[str]:
 
 
 def sweep_path(params: TwinParameters, cycles=None) -> pathlib.Path:
-    """Where the exhaustive sweep of ``params`` on ``cycles`` is kept (paths.sweep_file)."""
-    return sweep_file(params.fingerprint(), cycles)
+    """Where the exhaustive sweep of ``params`` on ``cycles`` is kept (the twin's own name)."""
+    return default_output(params, cycles)
 
 
 class TwinEvaluator:

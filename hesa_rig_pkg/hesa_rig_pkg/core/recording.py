@@ -380,17 +380,15 @@ def load_twin_excitations(path):
         raise SignalError('%s: no samples on %s' % (path, TWIN_SAMPLES_TOPIC))
     out = []
     for key, samples in rows.items():
-        a = np.array(sorted(samples), dtype=object)
+        samples.sort(key=lambda row: row[0])     # by stamp (ns, exact as int)
+        z, v, f, p_ele, p_mech = np.array([row[1:] for row in samples], dtype=float).T
         figures = sorted(periods.get(key, []), key=lambda p: p['period_index'])
         hz = [p['frequency_hz'] for p in figures if p['frequency_hz'] > 0]
         out.append(TwinExcitation(
             excitation_id=key, source=source[key],
-            stamp_ns=np.array(a[:, 0], dtype=np.int64),
-            displacement_m=np.array(a[:, 1], dtype=float),
-            velocity_m_per_s=np.array(a[:, 2], dtype=float),
-            force_n=np.array(a[:, 3], dtype=float),
-            electrical_power_w=np.array(a[:, 4], dtype=float),
-            mechanical_power_w=np.array(a[:, 5], dtype=float),
+            stamp_ns=np.array([row[0] for row in samples], dtype=np.int64),
+            displacement_m=z, velocity_m_per_s=v, force_n=f, electrical_power_w=p_ele,
+            mechanical_power_w=p_mech,
             periods=[{k: v for k, v in p.items() if k != 'frequency_hz'} for p in figures],
             frequency_hz=hz[0] if hz else None))
     out.sort(key=lambda ex: int(ex.stamp_ns[0]))
